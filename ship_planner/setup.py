@@ -1,0 +1,23 @@
+from setuptools import find_packages, setup
+
+package_name = 'ship_planner'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Ship SIL maintainers',
+    maintainer_email='ship-sil@example.com',
+    description='Reference planner: feasible reference trajectories for the underactuated ship with their feedforward (pure core), and the planner node.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+        ],
+    },
+)

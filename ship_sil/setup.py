@@ -1,0 +1,25 @@
+from setuptools import find_packages, setup
+
+package_name = 'ship_sil'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Ship SIL maintainers',
+    maintainer_email='ship-sil@example.com',
+    description='SIL orchestration: scenarios, the offline closed loop, ROS domain isolation and the smoke nodes.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'smoke_talker = ship_sil.smoke:talker_main',
+            'smoke_listener = ship_sil.smoke:listener_main',
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""SIL orchestration for the underactuated-ship autopilot: scenarios, closed loop, isolation."""

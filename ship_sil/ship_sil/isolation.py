@@ -1,0 +1,69 @@
+"""Give every SIL run and every test a ROS domain of its own on this machine.
+
+Two runs started at the same time must never hear each other. A domain id is taken by holding
+an exclusive ``flock`` on ``<tmpdir>/ship-sil-domains/<id>.lock`` for as long as the owning
+process lives; the lock is released by the kernel when the process exits, even on SIGKILL, so
+no stale claim can remain. Child processes inherit the id through ``ROS_DOMAIN_ID``.
+
+Fast DDS computes its UDP ports from the domain id (7400 + 250 * id + ...), which stays below
+65535 for ids up to 232; ids 1-101 are used, leaving 0 (the default) to interactive tools.
+"""
+
+import fcntl
+import os
+from pathlib import Path
+import tempfile
+
+DOMAIN_IDS = range(1, 102)
+LOCK_DIR = Path(tempfile.gettempdir()) / 'ship-sil-domains'
+
+_held = {}  # domain id -> open lock file; kept referenced so the lock lives as long as we do
+
+
+class DomainsExhausted(RuntimeError):
+    """Every domain id of DOMAIN_IDS is held by another live process."""
+
+
+def claim_domain(start: int = None) -> int:
+    """Claim a free ROS domain id for this process and return it.
+
+    :param start: where to begin the search (defaults to a value derived from the pid, so
+        concurrent claimers rarely contend for the same lock)
+    :raises DomainsExhausted: when all ids are taken
+    """
+    LOCK_DIR.mkdir(exist_ok=True)
+    ids = list(DOMAIN_IDS)
+    first = (os.getpid() if start is None else start) % len(ids)
+    for domain in ids[first:] + ids[:first]:
+        if domain in _held:
+            continue
+        f = open(LOCK_DIR / f'{domain}.lock', 'a')
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        _held[domain] = f
+        return domain
+    raise DomainsExhausted(
+        f'all ROS domain ids {DOMAIN_IDS.start}-{DOMAIN_IDS.stop - 1} are in use by other '
+        f'ship-sil processes; wait for some to finish or set ROS_DOMAIN_ID yourself')
+
+
+def release_domain(domain: int) -> None:
+    """Release a domain id claimed by this process."""
+    f = _held.pop(domain, None)
+    if f is not None:
+        f.close()
+
+
+def isolated_env(base: dict = None) -> dict:
+    """Return a copy of base (os.environ) with a domain of its own and host-local discovery.
+
+    An explicit ``ROS_DOMAIN_ID`` in base is kept: the user asked for it.
+    """
+    env = dict(os.environ if base is None else base)
+    if not env.get('ROS_DOMAIN_ID'):
+        env['ROS_DOMAIN_ID'] = str(claim_domain())
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    return env
