@@ -83,7 +83,8 @@ def file_digest(paths) -> str:
 def interfaces_digest(source: Path = INTERFACES) -> str:
     """Return the digest of every file of the interface package (msg files included)."""
     files = [p for p in source.rglob('*') if p.is_file()]
-    return file_digest(files + [LOCK, Path(__file__).parent / 'cmake' / 'wheel_target_fixup.cmake'])
+    fixup = Path(__file__).parent / 'cmake' / 'wheel_target_fixup.cmake'
+    return file_digest(files + [LOCK, fixup])
 
 
 def env_fingerprint() -> dict:
@@ -194,7 +195,8 @@ def find_compilers(env=os.environ) -> tuple:
     """Return the C and C++ compilers cmake will use, or raise SetupError naming the fix."""
     cc = env.get('CC') or shutil.which('cc') or shutil.which('gcc') or shutil.which('clang')
     cxx = env.get('CXX') or shutil.which('c++') or shutil.which('g++') or shutil.which('clang++')
-    missing = [name for name, path in (('C', cc), ('C++', cxx)) if not path or not shutil.which(path)]
+    missing = [name for name, path in (('C', cc), ('C++', cxx))
+               if not path or not shutil.which(path)]
     if missing:
         raise SetupError(
             f'no {" and no ".join(missing)} compiler found, needed to build ship_interfaces; '

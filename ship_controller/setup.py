@@ -14,7 +14,7 @@ setup(
     zip_safe=True,
     maintainer='Ship SIL maintainers',
     maintainer_email='ship-sil@example.com',
-    description='Backstepping tracking controller of the underactuated ship (pure core), and the controller node.',
+    description='Backstepping tracking controller of the underactuated ship.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -14,7 +14,7 @@ setup(
     zip_safe=True,
     maintainer='Ship SIL maintainers',
     maintainer_email='ship-sil@example.com',
-    description='Reference planner: feasible reference trajectories for the underactuated ship with their feedforward (pure core), and the planner node.',
+    description='Feasible reference trajectories and feedforward for the ship.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

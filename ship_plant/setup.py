@@ -14,7 +14,7 @@ setup(
     zip_safe=True,
     maintainer='Ship SIL maintainers',
     maintainer_email='ship-sil@example.com',
-    description='Simulated underactuated ship: the 3-DOF model of the paper's eq. (4), disturbances and an RK4 integrator (pure core), and the plant node.',
+    description='Simulated underactuated ship: model of eq. (4), disturbances, RK4.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

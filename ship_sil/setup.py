@@ -14,7 +14,7 @@ setup(
     zip_safe=True,
     maintainer='Ship SIL maintainers',
     maintainer_email='ship-sil@example.com',
-    description='SIL orchestration: scenarios, the offline closed loop, ROS domain isolation and the smoke nodes.',
+    description='SIL orchestration: scenarios, offline closed loop, isolation.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -40,5 +40,5 @@ def main(argv) -> int:
     parser = argparse.ArgumentParser(prog='run_sil.py', description=__doc__)
     parser.add_argument('--smoke', action='store_true',
                         help='only check that two processes talk over DDS, then exit')
-    args = parser.parse_args(argv)
+    parser.parse_args(argv)
     return smoke()

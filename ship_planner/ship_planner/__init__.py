@@ -1,0 +1,1 @@
+"""Reference planner: feasible reference trajectories of the underactuated ship."""

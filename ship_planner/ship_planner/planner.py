@@ -1,0 +1,296 @@
+"""Feasible reference trajectory and feedforward for the underactuated ship (paper section 3).
+
+Given a path p(t) = (x_r(t), y_r(t)), the reference ship must move along it with its own sway
+dynamics, because sway is not actuated. With the path speed v_p and course beta, eq. (5)-(8),
+
+    v_p = |p'|,  beta = atan2(y', x'),
+    v_p' = (x' x'' + y' y'') / v_p,      beta' = (x' y'' - y' x'') / v_p^2,
+    v_p'' = (|p''|^2 + p'.p''') / v_p - (p'.p'')^2 / v_p^3,
+    beta'' = (x' y''' - y' x''') / v_p^2 - 2 (x' y'' - y' x'') (p'.p'') / v_p^4,
+
+the reference body velocity has magnitude v_p (eq. (11)) and makes the sideslip angle
+gamma = atan2(v_r, u_r) with it (eq. (10)), so psi_r = beta - gamma (eq. (12)) and
+
+    u_r = v_p cos(gamma),  v_r = v_p sin(gamma),  r_r = beta' - gamma'.
+
+Regular formulation (used by :class:`Planner`). Putting these into the sway equation of (4),
+m22 v_r' + d22 v_r + m11 u_r r_r = 0, and solving for gamma' gives one ODE for the internal
+dynamics, valid for either sign of v_r and regular through v_r = 0:
+
+    gamma' = [(d22 v_p + m22 v_p') sin(gamma) + m11 v_p beta' cos(gamma)]
+             / ((m11 - m22) v_p cos(gamma))
+
+It is singular only where u_r = v_p cos(gamma) = 0 (the ship would not move forward), where
+v_p = 0, or if m11 = m22. Linearised about gamma = 0 it is gamma' = -a gamma + (forcing) with
+a = (d22 + m22 v_p'/v_p) / (m22 - m11): the internal dynamics are stable exactly when
+m22 > m11 and d22 + m22 v_p'/v_p > 0 along the path; :func:`check_feasible` refuses the rest.
+
+Switched formulation (the paper's, :class:`SwitchedPlanner`): the state is u_r, with
+v_r = s sqrt(v_p^2 - u_r^2), s = +1 for clockwise (CW) and -1 for counter-clockwise (CCW)
+curvature, eq. (14). Then r_r = beta' - s (u_r v_p' - u_r' v_p) / (v_p sqrt(v_p^2 - u_r^2))
+(eq. (17)) and
+
+    u_r' = [(m11 - m22) u_r v_p^3]^-1 [ -v_p^3 (m22 v_p v_p' + d22 (v_p^2 - u_r^2))
+            + m11 u_r (u_r v_p' v_p^2 - s v_p sqrt(v_p^2 - u_r^2) (x' y'' - x'' y')) ]
+
+Deviation from the paper: (18), the case s = +1, is printed correctly, but (19), the case
+s = -1, is printed with the opposite overall sign (every term of its bracket is negated), which
+would integrate u_r the wrong way on every CCW arc. The formula above, with s, was derived from
+the sway equation and is checked against the regular formulation in
+test/test_core_planner.py. The switched form divides by sqrt(v_p^2 - u_r^2) in r_r and is not
+Lipschitz there, so it breaks down at every v_r = 0 crossing, where it must switch; the
+regular form needs no switching.
+
+Feedforward, eq. (20) corrected (see :func:`ship_plant.model.inverse_dynamics`):
+u_r' = v_p' cos(gamma) - v_p sin(gamma) gamma', v_r' = v_p' sin(gamma) + v_p cos(gamma) gamma',
+r_r' = beta'' - gamma'' with gamma'' the exact derivative of the gamma' expression; the third
+path derivatives enter through v_p'' and beta''.
+
+Initial reference state. The paper prints psi_r(0) = 1.3175 rad with u_r(0) = 0.3 m/s,
+v_r(0) = 0.03 m/s on the path (65). These velocities satisfy eq. (11) exactly
+(0.3^2 + 0.03^2 = v_p(0)^2 = 0.0909 m^2/s^2), and then eq. (12) forces
+psi_r(0) = beta(0) - gamma(0) = atan2(0.3, 0.03) - atan2(0.03, 0.3) = 1.37146 rad: the printed
+value has two digits swapped. The planner derives psi_r from (u_r, v_r) and the path instead of
+taking it as an input. The printed r_r(0) = 0.2 rad/s is consistent: r_r(0) = -gamma'(0) =
+0.19998 rad/s.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import NamedTuple, Optional
+
+from ship_plant.config import ConfigError, param, validate
+from ship_plant.frames import wrap_angle
+from ship_plant.model import inverse_dynamics, ShipParams
+
+#: Below this path speed [m/s] the course beta is undefined and the internal dynamics singular.
+MIN_PATH_SPEED = 1e-3
+#: Below this cos(gamma) the reference surge speed u_r is taken as zero (singular).
+MIN_COS_GAMMA = 1e-3
+
+
+class PlannerError(RuntimeError):
+    """The reference cannot be continued (its internal dynamics became singular)."""
+
+
+@dataclass(frozen=True)
+class ReferenceInitial:
+    """Initial reference body velocities; both None means "start in sway equilibrium"."""
+
+    u_r: Optional[float] = param(None, 'initial reference surge velocity u_r(0)', 'm/s',
+                                 gt=0.0)
+    v_r: Optional[float] = param(None, 'initial reference sway velocity v_r(0)', 'm/s')
+
+    def __post_init__(self):
+        validate(self)
+        if (self.u_r is None) != (self.v_r is None):
+            raise ConfigError('u_r and v_r: give both (they must satisfy '
+                              'u_r^2 + v_r^2 = v_p(0)^2, eq. (11)) or neither')
+
+
+class PathKinematics(NamedTuple):
+    """Position, speed v_p and course beta of the path with their derivatives (5)-(8)."""
+
+    x: float
+    y: float
+    vp: float
+    vp_d: float
+    vp_dd: float
+    beta: float
+    beta_d: float
+    beta_dd: float
+    cross: float  # x' y'' - y' x'' [m^2/s^3]
+
+
+def path_kinematics(path, t: float) -> PathKinematics:
+    """Return v_p, beta and their first and second derivatives at t, eq. (5)-(8)."""
+    x, xd, xdd, xddd, y, yd, ydd, yddd = path.derivatives(t)
+    v2 = xd * xd + yd * yd
+    vp = math.sqrt(v2)
+    dot = xd * xdd + yd * ydd
+    cross = xd * ydd - yd * xdd
+    vp_d = dot / vp
+    vp_dd = (xdd * xdd + ydd * ydd + xd * xddd + yd * yddd) / vp - dot * dot / (vp * v2)
+    beta_d = cross / v2
+    beta_dd = (xd * yddd - yd * xddd) / v2 - 2.0 * cross * dot / (v2 * v2)
+    return PathKinematics(x, y, vp, vp_d, vp_dd, math.atan2(yd, xd), beta_d, beta_dd, cross)
+
+
+class Reference(NamedTuple):
+    """One reference sample: what the planner publishes (ship_interfaces/ReferenceState)."""
+
+    t: float
+    x: float
+    y: float
+    psi: float  # wrapped to (-pi, pi]
+    u: float
+    v: float
+    r: float
+    du: float
+    dv: float
+    dr: float
+    tau_u: float
+    tau_r: float
+
+
+def gamma_rate(p: ShipParams, k: PathKinematics, gamma: float) -> float:
+    """Return gamma' of the regular formulation (see the module docstring)."""
+    c = math.cos(gamma)
+    num = (p.d22 * k.vp + p.m22 * k.vp_d) * math.sin(gamma) + p.m11 * k.vp * k.beta_d * c
+    return num / ((p.m11 - p.m22) * k.vp * c)
+
+
+def reference_at(p: ShipParams, k: PathKinematics, t: float, gamma: float) -> Reference:
+    """Return the full reference (with accelerations and feedforward) for path state k, gamma."""
+    s, c = math.sin(gamma), math.cos(gamma)
+    if c < MIN_COS_GAMMA:
+        raise PlannerError(f'reference surge velocity u_r = v_p cos(gamma) reached zero at '
+                           f't = {t:.3f} s (gamma = {gamma:.3f} rad): the sway internal dynamics '
+                           f'are singular there; choose a smoother or slower path')
+    den = (p.m11 - p.m22) * k.vp * c
+    a = p.d22 * k.vp + p.m22 * k.vp_d
+    num = a * s + p.m11 * k.vp * k.beta_d * c
+    g_d = num / den
+    num_d = ((p.d22 * k.vp_d + p.m22 * k.vp_dd) * s + a * c * g_d
+             + p.m11 * (k.vp_d * k.beta_d + k.vp * k.beta_dd) * c
+             - p.m11 * k.vp * k.beta_d * s * g_d)
+    den_d = (p.m11 - p.m22) * (k.vp_d * c - k.vp * s * g_d)
+    g_dd = (num_d - g_d * den_d) / den
+    u, v = k.vp * c, k.vp * s
+    r = k.beta_d - g_d
+    du = k.vp_d * c - k.vp * s * g_d
+    dv = k.vp_d * s + k.vp * c * g_d
+    dr = k.beta_dd - g_dd
+    tau_u, tau_r = inverse_dynamics(p, u, v, r, du, dr)
+    return Reference(t, k.x, k.y, wrap_angle(k.beta - gamma), u, v, r, du, dv, dr, tau_u, tau_r)
+
+
+def initial_gamma(p: ShipParams, path, t0: float, init: ReferenceInitial) -> float:
+    """Return gamma(t0) from the initial reference velocities, checking eq. (11)."""
+    k = path_kinematics(path, t0)
+    if init.u_r is None:
+        # Sway equilibrium gamma' = 0 of the regular formulation.
+        return math.atan2(-p.m11 * k.vp * k.beta_d, p.d22 * k.vp + p.m22 * k.vp_d)
+    speed = math.hypot(init.u_r, init.v_r)
+    if abs(speed - k.vp) > 1e-6 * max(1.0, k.vp):
+        raise ConfigError(
+            f'reference_initial: sqrt(u_r^2 + v_r^2) = {speed:.6g} m/s must equal the path '
+            f'speed v_p(t0) = {k.vp:.6g} m/s (eq. (11)); e.g. v_r = '
+            f'{math.copysign(math.sqrt(max(k.vp ** 2 - init.u_r ** 2, 0.0)), init.v_r):.6g}')
+    return math.atan2(init.v_r, init.u_r)
+
+
+def check_feasible(p: ShipParams, path, t0: float, duration: float) -> None:
+    """Raise ConfigError if the reference internal dynamics are singular or unstable.
+
+    Checks the parameters and samples the path every 0.1 s (at least 1000 samples).
+    """
+    if p.m11 == p.m22:
+        raise ConfigError('model: m11 = m22 makes the reference sway dynamics singular '
+                          '(d(gamma)/dt divides by m11 - m22); the planner needs m22 > m11')
+    if p.m11 > p.m22:
+        raise ConfigError(f'model: m11 = {p.m11:g} > m22 = {p.m22:g} makes the reference sway '
+                          f'dynamics unstable for forward motion (linearised rate '
+                          f'(d22 + m22 dv_p/dt / v_p) / (m22 - m11) < 0); '
+                          f'the planner needs m22 > m11')
+    n = max(1000, int(duration / 0.1))
+    times = [t0 + duration * i / n for i in range(n + 1)]
+    # Speed first: a path that stops also decelerates without bound just before it stops.
+    for t in times:
+        d = path.derivatives(t)
+        vp = math.hypot(d[1], d[5])
+        if not vp >= MIN_PATH_SPEED:
+            raise ConfigError(f'path: its speed v_p = {vp:.3g} m/s falls below '
+                              f'{MIN_PATH_SPEED:g} m/s at t = {t:.2f} s; the course beta and '
+                              f'the reference sway dynamics are singular there')
+    for t in times:
+        k = path_kinematics(path, t)
+        rate = p.d22 + p.m22 * k.vp_d / k.vp
+        if rate <= 0.0:
+            raise ConfigError(f'path: it decelerates too hard at t = {t:.2f} s '
+                              f'(d22 + m22 dv_p/dt / v_p = {rate:.3g} <= 0): the reference sway '
+                              f'dynamics are unstable there')
+
+
+class Planner:
+    """Regular-formulation planner stepped at the control period (RK4 on gamma)."""
+
+    def __init__(self, params: ShipParams, path, period: float, substeps: int = 1,
+                 t0: float = 0.0, init: ReferenceInitial = ReferenceInitial()):
+        self.p = params
+        self.path = path
+        self.period = period
+        self.substeps = substeps
+        self.t0 = t0
+        self.k = 0
+        self.gamma = initial_gamma(params, path, t0, init)
+
+    @property
+    def t(self) -> float:
+        """Return the time of the current sample."""
+        return self.t0 + self.k * self.period
+
+    def _rate(self, t: float, gamma: float) -> float:
+        return gamma_rate(self.p, path_kinematics(self.path, t), gamma)
+
+    def reference(self) -> Reference:
+        """Return the reference at the current time."""
+        t = self.t
+        return reference_at(self.p, path_kinematics(self.path, t), t, self.gamma)
+
+    def advance(self) -> None:
+        """Integrate gamma over one control period."""
+        h = self.period / self.substeps
+        g, t = self.gamma, self.t
+        f = self._rate
+        for i in range(self.substeps):
+            ti = t + i * h
+            k1 = f(ti, g)
+            k2 = f(ti + 0.5 * h, g + 0.5 * h * k1)
+            k3 = f(ti + 0.5 * h, g + 0.5 * h * k2)
+            k4 = f(ti + h, g + h * k3)
+            g += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        self.gamma = g
+        self.k += 1
+
+
+class SwitchedPlanner:
+    """The paper's switched formulation: state u_r, sign s of v_r, ODE (18)/(19) corrected.
+
+    Kept to show that it agrees with :class:`Planner` where it is defined. It switches s when
+    v_p^2 - u_r^2 reaches zero, which is where its ODE stops being Lipschitz.
+    """
+
+    def __init__(self, params: ShipParams, path, u_r: float, sign: int, t0: float = 0.0):
+        self.p, self.path, self.t, self.u_r, self.s = params, path, t0, u_r, sign
+
+    def u_r_rate(self, t: float, u_r: float) -> float:
+        """Return u_r' of (18) (s = +1) or corrected (19) (s = -1)."""
+        p, k = self.p, path_kinematics(self.path, t)
+        vp, w = k.vp, math.sqrt(max(k.vp ** 2 - u_r ** 2, 0.0))
+        num = (-vp ** 3 * (p.m22 * vp * k.vp_d + p.d22 * (vp ** 2 - u_r ** 2))
+               + p.m11 * u_r * (u_r * k.vp_d * vp ** 2 - self.s * vp * w * k.cross))
+        return num / ((p.m11 - p.m22) * u_r * vp ** 3)
+
+    def velocities(self) -> tuple:
+        """Return (u_r, v_r, r_r) at the current time, eq. (14) and (17)."""
+        k = path_kinematics(self.path, self.t)
+        w = math.sqrt(max(k.vp ** 2 - self.u_r ** 2, 0.0))
+        if w == 0.0:
+            raise PlannerError(f'switched formulation singular at t = {self.t:.3f} s: '
+                               f'u_r = v_p, v_r = 0 (r_r of eq. (17) divides by v_r)')
+        du = self.u_r_rate(self.t, self.u_r)
+        r = k.beta_d - self.s * (self.u_r * k.vp_d - du * k.vp) / (k.vp * w)
+        return self.u_r, self.s * w, r
+
+    def advance(self, h: float) -> None:
+        """Integrate u_r by h (one RK4 step), switching s at v_r = 0."""
+        f, t, u = self.u_r_rate, self.t, self.u_r
+        k1 = f(t, u)
+        k2 = f(t + 0.5 * h, u + 0.5 * h * k1)
+        k3 = f(t + 0.5 * h, u + 0.5 * h * k2)
+        k4 = f(t + h, u + h * k3)
+        self.u_r = u + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        self.t = t + h
+        if self.u_r >= path_kinematics(self.path, self.t).vp:
+            self.s = -self.s

@@ -1,0 +1,1 @@
+"""Simulated underactuated ship: model (eq. (4) of the paper), disturbances, integrator."""

@@ -1,0 +1,87 @@
+"""Offline closed loop: plant, planner and controller of a scenario without ROS.
+
+Runs exactly what the SIL nodes do, in one process: at control step k (t_k = k / rate) the
+planner gives reference k, the controller computes command k from the plant's state k as
+odometry carries it (yaw through a quaternion, :func:`ship_plant.frames.measured_yaw`), and the
+plant integrates one period with that command held (zero-order hold). The SIL must reproduce
+these numbers; test/test_sil.py compares them.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from ship_controller.backstepping import BacksteppingController
+from ship_planner.planner import Planner
+from ship_plant.frames import measured_yaw
+from ship_plant.plant import Plant
+
+from ship_sil.scenario import Scenario
+
+
+@dataclass
+class Trajectory:
+    """Arrays of one run, one row per control step k = 0 .. steps - 1 (t = k / rate).
+
+    state: (x, y, psi, u, v, r) of the plant at t_k; ref: the planner's Reference fields;
+    cmd: (tau_u, tau_r) applied during [t_k, t_k+1); diag: the controller's Diagnostics.
+    """
+
+    t: np.ndarray
+    state: np.ndarray
+    ref: np.ndarray
+    cmd: np.ndarray
+    saturated: np.ndarray
+    diag: np.ndarray
+
+    @property
+    def position_error(self) -> np.ndarray:
+        """Return |(x - x_r, y - y_r)| [m] at every step."""
+        return np.hypot(self.diag[:, 0], self.diag[:, 1])
+
+    @property
+    def heading_error(self) -> np.ndarray:
+        """Return |wrap(psi - psi_r)| [rad] at every step."""
+        return np.abs(self.diag[:, 2])
+
+
+def build(scenario: Scenario):
+    """Return the (plant, planner, controller) cores of a scenario."""
+    s = scenario
+    plant = Plant(s.model, s.initial_state, s.period, s.plant_substeps, s.disturbance,
+                  s.limits)
+    planner = Planner(s.model, s.path, s.period, s.planner_substeps, init=s.reference_initial)
+    controller = BacksteppingController(s.model, s.gains, s.limits)
+    return plant, planner, controller
+
+
+def simulate(scenario: Scenario, steps: int = None) -> Trajectory:
+    """Run the closed loop for steps control steps (default: the scenario's duration)."""
+    plant, planner, controller = build(scenario)
+    n = scenario.steps if steps is None else steps
+    state = np.empty((n, 6))
+    ref = np.empty((n, 12))
+    cmd = np.empty((n, 2))
+    sat = np.zeros(n, dtype=bool)
+    diag = np.empty((n, 15))
+    for k in range(n):
+        x, y, psi, u, v, r = plant.state
+        state[k] = plant.state
+        rk = planner.reference()
+        ref[k] = rk
+        c = controller.compute(x, y, measured_yaw(psi), u, v, r, rk)
+        cmd[k] = plant.step(c.tau_u, c.tau_r)[:2]
+        sat[k] = c.saturated
+        diag[k] = c.diag
+        planner.advance()
+    t = np.arange(n) * scenario.period
+    return Trajectory(t, state, ref, cmd, sat, diag)
+
+
+def settling_time(t: np.ndarray, err: np.ndarray, threshold: float) -> float:
+    """Return the first time after which err stays below threshold (inf if never)."""
+    above = np.nonzero(err >= threshold)[0]
+    if len(above) == 0:
+        return float(t[0])
+    if above[-1] == len(err) - 1:
+        return float('inf')
+    return float(t[above[-1] + 1])

@@ -1,0 +1,141 @@
+"""Scenarios: one typed, validated description of a SIL run, loadable from YAML.
+
+A scenario holds everything a run depends on: the ship model, the controller gains, the path
+and the reference's initial velocities, the ship's initial state, the disturbances, actuator
+limits, the control rate, integration substeps and the duration. Every node of a run takes
+its parameters from the same resolved scenario, and the bag stores it.
+
+Built-in scenarios: ``paper`` (the paper's sinusoid (65), no disturbance, 450 s, 50 Hz) and
+``paper_drag`` (the same with the paper's drag 0.05u, 0.05v). A YAML file may name a built-in
+as ``base:`` and override any subset of keys.
+"""
+
+from dataclasses import dataclass, replace
+from pathlib import Path as FilePath
+
+from ship_controller.backstepping import Gains
+from ship_planner.paths import Path, path_from_dict, Sinusoid
+from ship_planner.planner import check_feasible, initial_gamma, ReferenceInitial
+from ship_plant.config import ConfigError, from_dict, param, to_dict, validate
+from ship_plant.model import ShipParams
+from ship_plant.plant import ActuatorLimits, Disturbance, ShipState
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete, validated SIL scenario."""
+
+    name: str = param('custom', 'name of the scenario (used in bag names)')
+    duration: float = param(450.0, 'simulated duration', 's', gt=0.0, le=1e6)
+    control_rate: float = param(50.0, 'control (and odometry, reference) rate', 'Hz',
+                                gt=0.0, le=1000.0)
+    plant_substeps: int = param(1, 'RK4 steps of the plant per control period', ge=1, le=1000)
+    planner_substeps: int = param(1, 'RK4 steps of the planner per control period',
+                                  ge=1, le=1000)
+    model: ShipParams = param(ShipParams(), 'ship model of the plant, planner and controller')
+    gains: Gains = param(Gains(), 'controller gains')
+    path: Path = param(Sinusoid(), 'reference path {kind: sinusoid|line|circle, ...}')
+    reference_initial: ReferenceInitial = param(
+        ReferenceInitial(u_r=0.3, v_r=0.03), 'initial reference velocities')
+    initial_state: ShipState = param(ShipState(x=0.12, y=2.5), 'initial ship state')
+    disturbance: Disturbance = param(Disturbance(), 'disturbances acting on the plant')
+    limits: ActuatorLimits = param(ActuatorLimits(), 'actuator limits')
+
+    def __post_init__(self):
+        validate(self)
+        if not all(c.isalnum() or c in '-_' for c in self.name) or not self.name:
+            raise ConfigError(f'name: use letters, digits, "-" and "_" only, got {self.name!r}')
+        steps = self.duration * self.control_rate
+        if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+            raise ConfigError(f'duration: {self.duration:g} s is not a whole number of control '
+                              f'periods at {self.control_rate:g} Hz')
+        check_feasible(self.model, self.path, 0.0, self.duration)
+        # Fails with ConfigError when the initial reference velocities contradict the path.
+        initial_gamma(self.model, self.path, 0.0, self.reference_initial)
+
+    @staticmethod
+    def _parse_path(value, where):
+        return path_from_dict(value, where)
+
+    @property
+    def period(self) -> float:
+        """Return the control period [s]."""
+        return 1.0 / self.control_rate
+
+    @property
+    def steps(self) -> int:
+        """Return the number of control steps of the run."""
+        return int(round(self.duration * self.control_rate))
+
+    def to_dict(self) -> dict:
+        """Return the resolved scenario as plain data (what the bag stores)."""
+        return to_dict(self)
+
+    def with_(self, **changes) -> 'Scenario':
+        """Return a copy with some top-level fields replaced (validated again)."""
+        return replace(self, **changes)
+
+
+PAPER = Scenario(name='paper')
+BUILTIN = {
+    'paper': PAPER,
+    'paper_drag': PAPER.with_(name='paper_drag', disturbance=Disturbance(drag_u=0.05,
+                                                                         drag_v=0.05)),
+}
+
+
+def _merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict) and key != 'path':
+            out[key] = _merge(out[key], value)
+        elif key == 'path' and isinstance(value, dict) and isinstance(out.get(key), dict) \
+                and value.get('kind', out[key]['kind']) == out[key]['kind']:
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def scenario_from_dict(data: dict, where: str = '') -> Scenario:
+    """Build a scenario from a mapping; ``base: <built-in>`` starts from that built-in."""
+    if not isinstance(data, dict):
+        raise ConfigError(f'{where}expected a mapping of scenario keys, got {type(data).__name__}')
+    data = dict(data)
+    base = data.pop('base', None)
+    if base is not None:
+        if base not in BUILTIN:
+            raise ConfigError(f'{where}base: must be one of {", ".join(BUILTIN)}, got {base!r}')
+        data = _merge(BUILTIN[base].to_dict(), data)
+    return from_dict(Scenario, data, where)
+
+
+def load_scenario(name_or_file: str) -> Scenario:
+    """Return a built-in scenario by name, or load one from a YAML file.
+
+    :raises ConfigError: naming the file and key for any bad value
+    """
+    if name_or_file in BUILTIN:
+        return BUILTIN[name_or_file]
+    path = FilePath(name_or_file)
+    if not path.suffix and not path.exists():
+        raise ConfigError(f'scenario {name_or_file!r}: not a built-in scenario '
+                          f'({", ".join(BUILTIN)}) and no such file')
+    import yaml
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f'{path}: cannot read the scenario file ({exc.strerror})') from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        at = f' at line {mark.line + 1}' if mark else ''
+        raise ConfigError(f'{path}: not valid YAML{at}') from None
+    try:
+        scenario = scenario_from_dict(data if data is not None else {})
+    except ConfigError as exc:
+        raise ConfigError(f'{path}: {exc}') from None
+    if 'name' not in (data or {}):
+        scenario = scenario.with_(name=path.stem.replace('.', '_'))
+    return scenario

@@ -1,0 +1,38 @@
+"""Real processes over real DDS: the smoke run and domain isolation."""
+
+import os
+import subprocess
+import sys
+
+from conftest import ROOT
+import pytest
+from ship_sil.isolation import claim_domain, isolated_env, release_domain
+
+pytestmark = pytest.mark.ros
+
+
+def test_run_sil_smoke_crosses_dds():
+    proc = subprocess.run([sys.executable, 'scripts/run_sil.py', '--smoke'], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert 'received 200/200 messages in order' in proc.stdout
+
+
+def test_domains_are_exclusive_across_processes():
+    mine = claim_domain()
+    try:
+        code = ('import sys; from ship_sil.isolation import claim_domain; '
+                f'print(claim_domain(start={mine - 1}))')
+        out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                             timeout=60, check=True).stdout
+        assert int(out) != mine
+    finally:
+        release_domain(mine)
+
+
+def test_isolated_env_keeps_an_explicit_domain_and_stays_on_the_host():
+    env = isolated_env({'ROS_DOMAIN_ID': '42'})
+    assert env['ROS_DOMAIN_ID'] == '42' and env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    env = isolated_env({})
+    assert 1 <= int(env['ROS_DOMAIN_ID']) <= 101
+    assert os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE') == 'LOCALHOST'

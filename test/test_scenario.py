@@ -1,0 +1,87 @@
+"""Scenario configuration: built-ins, YAML loading and one clear error per bad value."""
+
+import pytest
+from ship_plant.config import ConfigError
+from ship_sil.scenario import BUILTIN, load_scenario, Scenario, scenario_from_dict
+
+
+def test_builtins():
+    paper, drag = BUILTIN['paper'], BUILTIN['paper_drag']
+    assert paper.duration == 450.0 and paper.control_rate == 50.0 and paper.steps == 22500
+    assert paper.disturbance.drag_u == 0.0 and drag.disturbance.drag_u == 0.05
+    assert drag.disturbance.drag_v == 0.05 and drag.model == paper.model
+    assert (paper.gains.k1, paper.gains.k, paper.gains.c1) == (0.01, 0.03, 10.0)
+    assert (paper.gains.cr, paper.gains.c, paper.gains.c4) == (3.0, 10.0, 1.0)
+    assert paper.initial_state.as_tuple() == (0.12, 2.5, 0.0, 0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize('name', list(BUILTIN))
+def test_round_trip_through_plain_data(name):
+    sc = BUILTIN[name]
+    assert scenario_from_dict(sc.to_dict()) == sc
+
+
+def test_yaml_file_with_base_and_overrides(tmp_path):
+    f = tmp_path / 'short_circle.yaml'
+    f.write_text('base: paper\nduration: 60\nmodel: {d22: 120}\n'
+                 'path: {kind: circle, radius: 25, speed: 0.4}\n'
+                 'reference_initial: {u_r: null, v_r: null}\n')
+    sc = load_scenario(str(f))
+    assert sc.name == 'short_circle' and sc.duration == 60.0 and sc.model.d22 == 120.0
+    assert sc.model.m11 == 200.0 and sc.path.kind == 'circle' and sc.path.radius == 25.0
+    assert isinstance(sc.duration, float)
+
+
+@pytest.mark.parametrize('data, message', [
+    ({'model': {'m11': 0}}, r'^model\.m11: must be > 0 kg, got 0\.0$'),
+    ({'model': {'d22': -5}}, r'^model\.d22: must be > 0 kg/s'),
+    ({'gains': {'k': -0.1}}, r'^gains\.k: must be > 0'),
+    ({'gains': {'c4': -1}}, r'^gains\.c4: must be >= 0'),
+    ({'gains': {'derivative': 'approx'}}, r'^gains\.derivative: must be one of exact, printed'),
+    ({'duration': float('nan')}, r'^duration: must be finite'),
+    ({'control_rate': 'fast'}, r'^control_rate: expected a number in Hz'),
+    ({'plant_substeps': 1.5}, r'^plant_substeps: expected an integer'),
+    ({'plant_substeps': 0}, r'^plant_substeps: must be >= 1'),
+    ({'colour': 'red'}, r'^colour: unknown key; allowed keys here: control_rate, '),
+    ({'model': {'mass': 1}}, r'^model\.mass: unknown key; allowed keys here: d11, d22'),
+    ({'model': 3}, r'^model: expected a mapping'),
+    ({'path': {'kind': 'spiral'}}, r'^path\.kind: must be one of sinusoid, line, circle'),
+    ({'path': {'kind': 'line', 'speed': 0}}, r'^path\.speed: must be > 0'),
+    ({'path': {'speed_x': 0.0}}, r'^path\.speed_x: must be > 0'),
+    ({'reference_initial': {'u_r': 0.3, 'v_r': 0.1}}, r'must equal the path speed'),
+    ({'reference_initial': {'u_r': 0.3, 'v_r': None}}, r'give both'),
+    ({'model': {'m11': 300}}, r'^model: m11 = 300 > m22 = 250'),
+    ({'initial_state': {'x': float('inf')}}, r'^initial_state\.x: must be finite'),
+    ({'disturbance': {'current': {'speed': -1}}}, r'^disturbance\.current\.speed: must be >= 0'),
+    ({'limits': {'tau_u_max': 0}}, r'^limits\.tau_u_max: must be > 0'),
+    ({'duration': 10.01}, r'^duration: 10\.01 s is not a whole number of control periods'),
+    ({'name': 'a b'}, r'^name: use letters'),
+    ({'disturbance': {'drag_u': True}}, r'^disturbance\.drag_u: expected a number'),
+])
+def test_bad_values_name_the_key_and_the_allowed_range(data, message):
+    with pytest.raises(ConfigError, match=message):
+        scenario_from_dict({'base': 'paper', **data})
+
+
+def test_bad_files(tmp_path):
+    with pytest.raises(ConfigError, match=r'not a built-in scenario \(paper, paper_drag\)'):
+        load_scenario('no_such_scenario')
+    with pytest.raises(ConfigError, match=r'cannot read the scenario file'):
+        load_scenario(str(tmp_path / 'missing.yaml'))
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('duration: [1, 2\n')
+    with pytest.raises(ConfigError, match=r'bad\.yaml: not valid YAML at line'):
+        load_scenario(str(bad))
+    wrong = tmp_path / 'wrong.yaml'
+    wrong.write_text('base: paper\ngains: {c1: -1}\n')
+    with pytest.raises(ConfigError, match=r'wrong\.yaml: gains\.c1: must be > 0'):
+        load_scenario(str(wrong))
+    listing = tmp_path / 'list.yaml'
+    listing.write_text('- 1\n- 2\n')
+    with pytest.raises(ConfigError, match=r'list\.yaml: expected a mapping'):
+        load_scenario(str(listing))
+
+
+def test_direct_construction_is_validated_too():
+    with pytest.raises(ConfigError, match='duration'):
+        Scenario(duration=-1.0)
