@@ -269,16 +269,38 @@ def _runtime_env(check_overlay: bool = True) -> dict:
     return env
 
 
+#: Python modules the scripts need besides ROS itself.
+RUNTIME_MODULES = ('numpy', 'scipy', 'yaml', 'mcap', 'mcap_ros2', 'rosbags', 'pytest', 'flake8')
+
+
 def _sourced_workspace() -> bool:
-    """Tell whether a sourced ROS 2 Jazzy environment already provides ship_interfaces."""
-    if os.environ.get('ROS_DISTRO') != 'jazzy':
+    """Tell whether a sourced ROS 2 Jazzy workspace already provides ship_interfaces.
+
+    That is: ship_interfaces is on AMENT_PREFIX_PATH (a built and sourced colcon workspace)
+    and this interpreter can import rclpy. ROS_DISTRO, when set, must be jazzy (it is not set
+    when the underlay is the PyPI wheels).
+    """
+    import importlib.util
+    found = any(
+        prefix and Path(prefix, 'share', 'ament_index', 'resource_index', 'packages',
+                        'ship_interfaces').exists()
+        for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep))
+    if not found:
         return False
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        marker = Path(prefix, 'share', 'ament_index', 'resource_index', 'packages',
-                      'ship_interfaces')
-        if prefix and marker.exists():
-            return True
-    return False
+    distro = os.environ.get('ROS_DISTRO')
+    if distro not in (None, 'jazzy'):
+        raise SetupError(f'a ROS 2 "{distro}" environment is sourced, but this project needs '
+                         f'Jazzy: source a Jazzy workspace, or use a shell without ROS sourced '
+                         f'to get the project-local environment')
+    if importlib.util.find_spec('rclpy') is None:
+        return False
+    missing = [m for m in RUNTIME_MODULES if importlib.util.find_spec(m) is None]
+    if missing:
+        raise SetupError(f'the sourced ROS 2 workspace lacks the Python modules '
+                         f'{", ".join(missing)}; install them (versions in requirements.lock), '
+                         f'or use a shell without ROS sourced to get the project-local '
+                         f'environment')
+    return True
 
 
 def _set_up_local() -> None:
@@ -330,9 +352,10 @@ def ensure() -> str:
         return kind
     try:
         check_python()
+        workspace = _sourced_workspace()
     except SetupError as exc:
         _fail(str(exc))
-    if _sourced_workspace():
+    if workspace:
         os.environ[ENV_FLAG] = 'workspace'
         _isolate(os.environ)
         # Packages the workspace has not built are used from this source tree, after it.

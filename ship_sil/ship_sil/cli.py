@@ -28,10 +28,12 @@ def smoke(count: int = 200, timeout: float = 30.0) -> int:
         print('run_sil: smoke test did not finish', file=sys.stderr)
         return 1
     ok = rc_l == 0 and rc_t == 0
+    import ship_interfaces
     print(f'run_sil: smoke test {"passed" if ok else "FAILED"}: {count} messages talker -> '
           f'listener over DDS in ROS domain {env["ROS_DOMAIN_ID"]} '
           f'(rmw {os.environ.get("RMW_IMPLEMENTATION", "default")}), '
-          f'{time.monotonic() - t0:.1f} s')
+          f'{time.monotonic() - t0:.1f} s; environment: {os.environ.get("SHIP_SIL_ENV")}, '
+          f'ship_interfaces from {os.path.dirname(ship_interfaces.__file__)}')
     return 0 if ok else 1
 
 
