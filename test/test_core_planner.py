@@ -160,7 +160,7 @@ def test_planner_rk4_matches_a_tight_integration():
 
 def test_equilibrium_start_has_no_sway_transient():
     path = Circle(radius=20.0, speed=0.3)
-    g0 = initial_gamma(P, path, 0.0, ReferenceInitial())
+    g0 = initial_gamma(P, path, 0.0, ReferenceInitial(equilibrium=True))
     assert abs(gamma_rate(P, path_kinematics(path, 0.0), g0)) < 1e-12
 
 
@@ -191,7 +191,7 @@ def test_inconsistent_initial_velocities_are_rejected():
 
 
 def test_reference_heading_is_wrapped():
-    pl = Planner(P, Circle(radius=10.0, speed=0.5), 0.1, init=ReferenceInitial())
+    pl = Planner(P, Circle(radius=10.0, speed=0.5), 0.1, init=ReferenceInitial(equilibrium=True))
     heads = []
     for _ in range(2000):
         heads.append(pl.reference().psi)

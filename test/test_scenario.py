@@ -25,11 +25,13 @@ def test_yaml_file_with_base_and_overrides(tmp_path):
     f = tmp_path / 'short_circle.yaml'
     f.write_text('base: paper\nduration: 60\nmodel: {d22: 120}\n'
                  'path: {kind: circle, radius: 25, speed: 0.4}\n'
-                 'reference_initial: {u_r: null, v_r: null}\n')
+                 'reference_initial: {equilibrium: true}\n'
+                 'limits: {tau_u_max: .inf, tau_r_max: 40}\n')
     sc = load_scenario(str(f))
     assert sc.name == 'short_circle' and sc.duration == 60.0 and sc.model.d22 == 120.0
     assert sc.model.m11 == 200.0 and sc.path.kind == 'circle' and sc.path.radius == 25.0
     assert isinstance(sc.duration, float)
+    assert sc.limits.tau_u_max == float('inf') and sc.limits.tau_r_max == 40.0
 
 
 @pytest.mark.parametrize('data, message', [
@@ -49,7 +51,8 @@ def test_yaml_file_with_base_and_overrides(tmp_path):
     ({'path': {'kind': 'line', 'speed': 0}}, r'^path\.speed: must be > 0'),
     ({'path': {'speed_x': 0.0}}, r'^path\.speed_x: must be > 0'),
     ({'reference_initial': {'u_r': 0.3, 'v_r': 0.1}}, r'must equal the path speed'),
-    ({'reference_initial': {'u_r': 0.3, 'v_r': None}}, r'give both'),
+    ({'reference_initial': {'u_r': 0.3, 'v_r': None}}, r'^reference_initial\.v_r: expected a'),
+    ({'model': {'m22': float('inf')}}, r'^model\.m22: must be finite'),
     ({'model': {'m11': 300}}, r'^model: m11 = 300 > m22 = 250'),
     ({'initial_state': {'x': float('inf')}}, r'^initial_state\.x: must be finite'),
     ({'disturbance': {'current': {'speed': -1}}}, r'^disturbance\.current\.speed: must be >= 0'),

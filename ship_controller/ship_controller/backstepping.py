@@ -147,9 +147,7 @@ class BacksteppingController:
         f_u = mu * z_v * ref.r - g.c4 * z_u * z_v * z_v
         tau1 = a_u_d - g.c1 * z_u - ex + f_u
         tau_u = p.m11 * (tau1 + ref.du) - p.m22 * v * r + p.d11 * u
-        tau_u_applied = tau_u
-        if self.limits.tau_u_max is not None:
-            tau_u_applied = max(-self.limits.tau_u_max, min(self.limits.tau_u_max, tau_u))
+        tau_u_applied = max(-self.limits.tau_u_max, min(self.limits.tau_u_max, tau_u))
 
         dr22 = p.d22 / p.m22
         delta_v = (-mu * a_u * ref.r - dr22 * v_e - ref.dv - mu * ref.u * ref.r - dr22 * ref.v

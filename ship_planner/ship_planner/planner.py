@@ -57,7 +57,7 @@ taking it as an input. The printed r_r(0) = 0.2 rad/s is consistent: r_r(0) = -g
 
 from dataclasses import dataclass
 import math
-from typing import NamedTuple, Optional
+from typing import NamedTuple
 
 from ship_plant.config import ConfigError, param, validate
 from ship_plant.frames import wrap_angle
@@ -75,17 +75,15 @@ class PlannerError(RuntimeError):
 
 @dataclass(frozen=True)
 class ReferenceInitial:
-    """Initial reference body velocities; both None means "start in sway equilibrium"."""
+    """Initial reference body velocities, or the sway equilibrium of the path's start."""
 
-    u_r: Optional[float] = param(None, 'initial reference surge velocity u_r(0)', 'm/s',
-                                 gt=0.0)
-    v_r: Optional[float] = param(None, 'initial reference sway velocity v_r(0)', 'm/s')
+    equilibrium: bool = param(False, 'start in sway equilibrium (gamma rate 0); ignores u_r, v_r')
+    u_r: float = param(0.3, 'initial reference surge velocity u_r(0)', 'm/s', gt=0.0)
+    v_r: float = param(0.03, 'initial reference sway velocity v_r(0); u_r^2 + v_r^2 must '
+                       'equal v_p(0)^2, eq. (11)', 'm/s')
 
     def __post_init__(self):
         validate(self)
-        if (self.u_r is None) != (self.v_r is None):
-            raise ConfigError('u_r and v_r: give both (they must satisfy '
-                              'u_r^2 + v_r^2 = v_p(0)^2, eq. (11)) or neither')
 
 
 class PathKinematics(NamedTuple):
@@ -168,7 +166,7 @@ def reference_at(p: ShipParams, k: PathKinematics, t: float, gamma: float) -> Re
 def initial_gamma(p: ShipParams, path, t0: float, init: ReferenceInitial) -> float:
     """Return gamma(t0) from the initial reference velocities, checking eq. (11)."""
     k = path_kinematics(path, t0)
-    if init.u_r is None:
+    if init.equilibrium:
         # Sway equilibrium gamma' = 0 of the regular formulation.
         return math.atan2(-p.m11 * k.vp * k.beta_d, p.d22 * k.vp + p.m22 * k.vp_d)
     speed = math.hypot(init.u_r, init.v_r)
@@ -216,7 +214,8 @@ class Planner:
     """Regular-formulation planner stepped at the control period (RK4 on gamma)."""
 
     def __init__(self, params: ShipParams, path, period: float, substeps: int = 1,
-                 t0: float = 0.0, init: ReferenceInitial = ReferenceInitial()):
+                 t0: float = 0.0,
+                 init: ReferenceInitial = ReferenceInitial(equilibrium=True)):
         self.p = params
         self.path = path
         self.period = period

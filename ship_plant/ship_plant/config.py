@@ -34,6 +34,7 @@ class Spec:
     lt: float = None
     le: float = None
     choices: tuple = None
+    allow_inf: bool = False  # +-inf is a meaningful value (e.g. "no limit")
 
     def describe(self) -> str:
         """Return the allowed range in words, e.g. '> 0' or 'one of exact, printed'."""
@@ -47,7 +48,10 @@ class Spec:
 
 
 def param(default, doc: str, unit: str = '', **bounds):
-    """Declare a configuration field with its default, description, unit and bounds."""
+    """Declare a configuration field with its default, description, unit and bounds.
+
+    bounds: gt, ge, lt, le (numbers), choices (a tuple), allow_inf (bool).
+    """
     spec = Spec(doc=doc, unit=unit, **bounds)
     if is_dataclass(default):
         return field(default_factory=lambda: default, metadata={'spec': spec})
@@ -65,12 +69,6 @@ def _type_name(tp) -> str:
 
 def _check_value(where: str, tp, value, spec: Spec):
     """Return value converted to tp, or raise ConfigError naming where."""
-    origin = typing.get_origin(tp)
-    if origin is typing.Union:  # Optional[X]
-        args = [a for a in typing.get_args(tp) if a is not type(None)]
-        if value is None:
-            return None
-        return _check_value(where, args[0], value, spec)
     if tp is bool:
         if not isinstance(value, bool):
             raise ConfigError(f'{where}: expected true or false, got {value!r}')
@@ -84,7 +82,7 @@ def _check_value(where: str, tp, value, spec: Spec):
                               f'{" in " + spec.unit if spec.unit else ""} '
                               f'({spec.describe()}), got {value!r}')
         value = float(value)
-        if not math.isfinite(value):
+        if math.isnan(value) or (math.isinf(value) and not spec.allow_inf):
             raise ConfigError(f'{where}: must be finite ({spec.describe()}), got {value!r}')
     elif tp is str:
         if not isinstance(value, str):

@@ -21,7 +21,6 @@ Actuator saturation, when limits are configured, clips the command before it is 
 
 from dataclasses import dataclass
 import math
-from typing import Optional
 
 from ship_plant.config import param, validate
 from ship_plant.model import accelerations, ShipParams
@@ -74,18 +73,20 @@ class Disturbance:
 
 @dataclass(frozen=True)
 class ActuatorLimits:
-    """Symmetric actuator limits; None means unlimited."""
+    """Symmetric actuator limits; infinity (the default) means unlimited."""
 
-    tau_u_max: Optional[float] = param(None, 'largest surge force magnitude', 'N', gt=0.0)
-    tau_r_max: Optional[float] = param(None, 'largest yaw moment magnitude', 'N m', gt=0.0)
+    tau_u_max: float = param(math.inf, 'largest surge force magnitude (.inf: unlimited)', 'N',
+                             gt=0.0, allow_inf=True)
+    tau_r_max: float = param(math.inf, 'largest yaw moment magnitude (.inf: unlimited)', 'N m',
+                             gt=0.0, allow_inf=True)
 
     def __post_init__(self):
         validate(self)
 
     def clip(self, tau_u: float, tau_r: float) -> tuple:
         """Return (tau_u, tau_r, saturated) with each input clipped to its limit."""
-        su = self.tau_u_max is not None and abs(tau_u) > self.tau_u_max
-        sr = self.tau_r_max is not None and abs(tau_r) > self.tau_r_max
+        su = abs(tau_u) > self.tau_u_max
+        sr = abs(tau_r) > self.tau_r_max
         if su:
             tau_u = math.copysign(self.tau_u_max, tau_u)
         if sr:
