@@ -67,7 +67,7 @@ def _type_name(tp) -> str:
     return getattr(tp, '__name__', str(tp))
 
 
-def _check_value(where: str, tp, value, spec: Spec):
+def check_value(where: str, tp, value, spec: Spec):
     """Return value converted to tp, or raise ConfigError naming where."""
     if tp is bool:
         if not isinstance(value, bool):
@@ -110,7 +110,7 @@ def validate(record, prefix: str = '') -> None:
         value = getattr(record, f.name)
         if is_dataclass(tp):
             continue  # nested records validated themselves on construction
-        checked = _check_value(prefix + f.name, tp, value, spec_of(f))
+        checked = check_value(prefix + f.name, tp, value, spec_of(f))
         if checked is not value:
             object.__setattr__(record, f.name, checked)  # e.g. int 200 -> float 200.0
 
@@ -140,7 +140,7 @@ def from_dict(cls, data, prefix: str = ''):
         elif is_dataclass(tp):
             kwargs[name] = from_dict(tp, value, f'{prefix}{name}.')
         else:
-            kwargs[name] = _check_value(prefix + name, tp, value, spec_of(known[name]))
+            kwargs[name] = check_value(prefix + name, tp, value, spec_of(known[name]))
     try:
         return cls(**kwargs)
     except ConfigError as exc:

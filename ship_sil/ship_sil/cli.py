@@ -1,46 +1,195 @@
-"""Command line of scripts/run_sil.py."""
+"""Command line of scripts/run_sil.py: run a scenario through the SIL and record it.
+
+Exit codes: 0 success, 1 a node failed or the run stalled, 2 bad arguments or scenario,
+130 interrupted (Ctrl-C), 143 terminated (SIGTERM).
+"""
 
 import argparse
+import datetime
+import math
 import os
-import subprocess
+from pathlib import Path
+import shutil
+import signal
 import sys
 import time
 
-from ship_sil.isolation import isolated_env
+import yaml
+
+from ship_plant.config import ConfigError
+
+ROOT = Path(__file__).resolve().parents[2]
+LOG_LEVELS = ('debug', 'info', 'warn', 'error', 'fatal')
 
 
-def smoke(count: int = 200, timeout: float = 30.0) -> int:
-    """Start a talker and a listener process and check that every message crosses DDS."""
-    env = isolated_env()
-    t0 = time.monotonic()
-    common = ['--count', str(count), '--timeout', str(timeout)]
-    listener = subprocess.Popen([sys.executable, '-m', 'ship_sil.smoke', 'listener', *common],
-                                env=env)
-    talker = subprocess.Popen([sys.executable, '-m', 'ship_sil.smoke', 'talker', *common],
-                              env=env)
+class UsageError(Exception):
+    """Bad command-line input; the message names it and the fix."""
+
+
+def parse_args(argv):
+    """Parse run_sil.py's arguments."""
+    p = argparse.ArgumentParser(
+        prog='run_sil.py',
+        description='Run the underactuated-ship SIL (plant, planner, controller nodes over '
+                    'ROS 2) for a scenario and record every topic to an MCAP bag.')
+    p.add_argument('--scenario', default='paper', metavar='NAME|FILE',
+                   help='built-in scenario (paper, paper_drag) or a YAML file (default: paper)')
+    p.add_argument('--duration', type=float, metavar='SECONDS',
+                   help='simulated duration, overriding the scenario')
+    p.add_argument('--out', type=Path, metavar='DIR',
+                   help='bag directory to create (default: bags/<UTC time>_<scenario>/)')
+    p.add_argument('--overwrite', action='store_true', help='replace an existing --out')
+    p.add_argument('--realtime', action='store_true',
+                   help='pace sim time to the wall clock (no lockstep)')
+    p.add_argument('--no-record', action='store_true', help='do not record a bag')
+    p.add_argument('--namespace', default='/ship', help='ROS namespace of the run (/ship)')
+    p.add_argument('--log-level', default='info', choices=LOG_LEVELS,
+                   help='ROS log level of the nodes')
+    p.add_argument('--smoke', action='store_true',
+                   help='only check that two processes talk over DDS, then exit')
+    return p.parse_args(argv)
+
+
+def resolve(args):
+    """Return (scenario, bag directory or None) for the arguments, or raise UsageError."""
+    from ship_sil.scenario import load_scenario
+    scenario = load_scenario(args.scenario)
+    if args.duration is not None:
+        if not (math.isfinite(args.duration) and args.duration > 0):
+            raise UsageError(f'--duration: must be a positive number of seconds, '
+                             f'got {args.duration:g}')
+        scenario = scenario.with_(duration=args.duration)
+    if not args.namespace.startswith('/') or ' ' in args.namespace:
+        raise UsageError(f'--namespace: must be an absolute ROS namespace like /ship, '
+                         f'got {args.namespace!r}')
+    if args.no_record:
+        return scenario, None
+    if args.out is None:
+        stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ')
+        bag = ROOT / 'bags' / f'{stamp}_{scenario.name}'
+    else:
+        bag = args.out.resolve()
+    if bag.exists() and not args.overwrite:
+        raise UsageError(f'--out: {bag} exists; choose another directory or add --overwrite')
+    parent = bag.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not os.access(parent, os.W_OK):
+        raise UsageError(f'--out: cannot create {bag}: {parent} is not writable')
+    return scenario, bag
+
+
+def _progress_line(progress: dict, duration: float, wall: float) -> str:
+    t = progress.get('t', 0.0)
+    frac = min(1.0, t / duration) if duration else 0.0
+    bar = '#' * int(30 * frac) + '.' * (30 - int(30 * frac))
+    rtf = t / wall if wall > 0 else 0.0
+    err = progress.get('pos_err')
+    err_s = f'  pos err {err:8.4f} m' if err is not None else ''
+    return f'[{bar}] {t:7.1f}/{duration:g} s  {rtf:6.1f}x real time{err_s}'
+
+
+def run(args) -> int:
+    """Run one scenario; return the exit code."""
+    from ship_sil.launch import environment, node_parameters, RunFailed, SilRun
+    from ship_sil.launch import software_revision
     try:
-        rc_l = listener.wait(timeout + 10)
-        rc_t = talker.wait(10)
-    except (subprocess.TimeoutExpired, KeyboardInterrupt):
-        for p in (listener, talker):
-            p.kill()
-            p.wait()
-        print('run_sil: smoke test did not finish', file=sys.stderr)
-        return 1
-    ok = rc_l == 0 and rc_t == 0
-    import ship_interfaces
-    print(f'run_sil: smoke test {"passed" if ok else "FAILED"}: {count} messages talker -> '
-          f'listener over DDS in ROS domain {env["ROS_DOMAIN_ID"]} '
-          f'(rmw {os.environ.get("RMW_IMPLEMENTATION", "default")}), '
-          f'{time.monotonic() - t0:.1f} s; environment: {os.environ.get("SHIP_SIL_ENV")}, '
-          f'ship_interfaces from {os.path.dirname(ship_interfaces.__file__)}')
-    return 0 if ok else 1
+        scenario, bag = resolve(args)
+    except (ConfigError, UsageError) as exc:
+        print(f'run_sil: {exc}', file=sys.stderr)
+        return 2
+    custom = {
+        'scenario': yaml.safe_dump(scenario.to_dict(), sort_keys=False),
+        'revision': software_revision(ROOT),
+        'command_line': ' '.join(['scripts/run_sil.py', *sys.argv[1:]]),
+        'mode': 'realtime' if args.realtime else 'lockstep',
+    }
+    if bag is not None and bag.exists():  # --overwrite
+        shutil.rmtree(bag)
+    params = node_parameters(scenario, bag is not None, args.realtime, bag, custom)
+    env = environment()
+    run_name = bag.name if bag else f'norecord_{os.getpid()}'
+    sil = SilRun(params, env, args.namespace, ROOT / 'log' / 'runs' / run_name, args.log_level)
+    tty = sys.stdout.isatty()
+    print(f'run_sil: scenario {scenario.name}, {scenario.duration:g} s at '
+          f'{scenario.control_rate:g} Hz, {custom["mode"]}, ROS domain {env["ROS_DOMAIN_ID"]}'
+          f', namespace {args.namespace}; bag: {bag or "none (--no-record)"}', flush=True)
+    t0 = time.monotonic()
+    interrupted = None
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_term)
+    code = 0
+    try:
+        sil.start()
+        t_start = time.monotonic()
+        last_print, last_t, last_change = 0.0, -1.0, time.monotonic()
+        while sil.poll() is None:
+            time.sleep(0.05)
+            now = time.monotonic()
+            t = sil.progress.get('t', 0.0)
+            if t != last_t:
+                last_t, last_change = t, now
+            elif bag is not None and now - last_change > 30.0:
+                raise RunFailed(f'the run stalled at t = {t:.2f} s (no progress for 30 s)')
+            if tty:
+                sys.stdout.write('\r' + _progress_line(sil.progress, scenario.duration,
+                                                       now - t_start))
+                sys.stdout.flush()
+            elif now - last_print > 5.0:
+                last_print = now
+                print(_progress_line(sil.progress, scenario.duration, now - t_start), flush=True)
+        wall = time.monotonic() - t_start
+    except RunFailed as exc:
+        print(f'\nrun_sil: {exc}', file=sys.stderr)
+        code = 1
+    except KeyboardInterrupt:
+        interrupted = signal.SIGINT
+        code = 130
+    finally:
+        try:
+            sil.stop()
+        except KeyboardInterrupt:  # a second Ctrl-C: stop harder
+            sil.stop(timeout=5.0)
+    if tty:
+        sys.stdout.write('\n')
+    if interrupted:
+        print(f'run_sil: interrupted; stopped every node; bag: {bag}', file=sys.stderr)
+        return code
+    if code:
+        if bag is not None:
+            print(f'run_sil: the bag holds everything recorded until the fault: {bag}',
+                  file=sys.stderr)
+        return code
+    summary(scenario, bag, sil.final, wall, time.monotonic() - t0)
+    return 0
+
+
+def summary(scenario, bag, counts, wall, total) -> None:
+    """Print the run's outcome from its bag."""
+    steps = scenario.steps
+    print(f'run_sil: done: {scenario.duration:g} s simulated in {wall:.2f} s '
+          f'({scenario.duration / wall:.1f}x real time; {total:.2f} s with bring-up and '
+          f'shut-down)')
+    if bag is None:
+        return
+    from ship_sil.analysis import tracking_summary
+    print(f'  bag: {bag}')
+    for topic, n in sorted((counts or {}).items()):
+        print(f'  {topic:<32} {n:7d} messages (expected {steps})')
+    s = tracking_summary(bag)
+    print(f'  position error < 0.1 m from t = {s["position_settling_s"]:.2f} s, heading '
+          f'error < 0.05 rad from t = {s["heading_settling_s"]:.2f} s')
+    print(f'  final errors: position {s["final_position_error_m"]:.3g} m, heading '
+          f'{s["final_heading_error_rad"]:.3g} rad')
 
 
 def main(argv) -> int:
     """Parse the arguments and run."""
-    parser = argparse.ArgumentParser(prog='run_sil.py', description=__doc__)
-    parser.add_argument('--smoke', action='store_true',
-                        help='only check that two processes talk over DDS, then exit')
-    parser.parse_args(argv)
-    return smoke()
+    args = parse_args(argv)
+    if args.smoke:
+        from ship_sil.smoke import run_smoke
+        return run_smoke()
+    return run(args)

@@ -7,6 +7,8 @@ topic ``smoke``; the listener exits 0 once it has received all of them, in order
 """
 
 import argparse
+import os
+import subprocess
 import sys
 import time
 
@@ -79,6 +81,32 @@ def listener_main(argv=None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     return rc
+
+
+def run_smoke(count: int = 200, timeout: float = 30.0) -> int:
+    """Start a talker and a listener process and check that every message crosses DDS."""
+    from ship_sil.isolation import isolated_env
+    import ship_interfaces
+    env = isolated_env()
+    t0 = time.monotonic()
+    common = ['--count', str(count), '--timeout', str(timeout)]
+    procs = [subprocess.Popen([sys.executable, '-m', 'ship_sil.smoke', role, *common], env=env)
+             for role in ('listener', 'talker')]
+    try:
+        codes = [p.wait(timeout + 10) for p in procs]
+    except (subprocess.TimeoutExpired, KeyboardInterrupt):
+        for p in procs:
+            p.kill()
+            p.wait()
+        print('run_sil: smoke test did not finish', file=sys.stderr)
+        return 1
+    ok = codes == [0, 0]
+    print(f'run_sil: smoke test {"passed" if ok else "FAILED"}: {count} messages talker -> '
+          f'listener over DDS in ROS domain {env["ROS_DOMAIN_ID"]} '
+          f'(rmw {os.environ.get("RMW_IMPLEMENTATION", "default")}), '
+          f'{time.monotonic() - t0:.1f} s; environment: {os.environ.get("SHIP_SIL_ENV")}, '
+          f'ship_interfaces from {os.path.dirname(ship_interfaces.__file__)}')
+    return 0 if ok else 1
 
 
 if __name__ == '__main__':

@@ -1,0 +1,150 @@
+"""Plant node: the simulated ship (ship_plant.plant) behind the vessel interface.
+
+Publishes ``odom`` (nav_msgs/Odometry) and owns ``/clock``; subscribes ``cmd_wrench``
+(geometry_msgs/WrenchStamped: force.x = tau_u [N], torque.z = tau_r [N m]).
+
+Modes (parameter ``mode``):
+
+* ``lockstep`` (default): sample k (stamp t_k = k * period) of /clock and odom is published,
+  then the plant waits for the command stamped t_k, integrates one period with it and
+  publishes sample k + 1. Nothing depends on the wall clock, so runs are deterministic and
+  as fast as the machine allows. A command with any other stamp is counted and ignored.
+* ``realtime``: a wall-clock timer paces the steps; each step applies the latest command.
+  A command that has not arrived by the end of its step is counted as late; when the newest
+  command is older than ``command_timeout``, the plant applies zero thrust (safe state).
+
+A non-finite command is never integrated: it is counted, logged (throttled) and replaced by
+zero thrust.
+"""
+
+import sys
+
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from ship_plant.config import from_dict
+from ship_plant.model import ShipParams
+from ship_plant.plant import ActuatorLimits, Disturbance, Plant, ShipState
+from ship_plant.ros_interface import (all_finite, command_of, declare_record, declare_simple,
+                                      finish_publishers, from_time, odometry, period_ns, QOS_DATA,
+                                      read_record, run_node, stamp_ns, to_time, TOPIC_CLOCK,
+                                      TOPIC_COMMAND, TOPIC_ODOM, wait_for_subscribers)
+
+RECORDS = (('model', ShipParams()), ('initial_state', ShipState()),
+           ('disturbance', Disturbance()), ('limits', ActuatorLimits()))
+
+
+class PlantNode(Node):
+    """Integrates eq. (4) one control period per command."""
+
+    def __init__(self):
+        super().__init__('plant')
+        rate = declare_simple(self, 'control_rate', 50.0, 'control (odometry) rate', 'Hz',
+                              gt=0.0, le=1000.0)
+        duration = declare_simple(self, 'duration', 450.0, 'simulated duration', 's', gt=0.0)
+        substeps = declare_simple(self, 'substeps', 1, 'RK4 steps per control period',
+                                  ge=1, le=1000)
+        self.mode = declare_simple(self, 'mode', 'lockstep', 'lockstep or realtime',
+                                   choices=('lockstep', 'realtime'))
+        self.command_timeout = declare_simple(
+            self, 'command_timeout', 0.5, 'realtime: zero thrust when the newest command is '
+            'older than this', 's', gt=0.0)
+        self.gates = (declare_simple(self, 'odom_subscribers', 1, 'subscribers of odom to '
+                                     'wait for before the first sample', ge=0),
+                      declare_simple(self, 'clock_subscribers', 0, 'subscribers of /clock to '
+                                     'wait for before the first sample', ge=0))
+        cfg = {}
+        for name, default in RECORDS:
+            declare_record(self, name + '.', default)
+            cfg[name] = from_dict(type(default), read_record(self, name + '.', default),
+                                  name + '.')
+        self.period_ns = period_ns(rate)
+        self.steps = int(round(duration * rate))
+        self.plant = Plant(cfg['model'], cfg['initial_state'], 1.0 / rate, substeps,
+                           cfg['disturbance'], cfg['limits'])
+        self.pub_odom = self.create_publisher(Odometry, TOPIC_ODOM, QOS_DATA)
+        self.pub_clock = self.create_publisher(Clock, TOPIC_CLOCK, QOS_DATA)
+        self.create_subscription(WrenchStamped, TOPIC_COMMAND, self.on_command, QOS_DATA)
+        self.odom_msg = Odometry()
+        self.clock_msg = Clock()
+        self.latest = None  # realtime: (stamp ns, tau_u, tau_r) of the newest command
+        self.counts = {'stale': 0, 'rejected': 0, 'late': 0, 'timeouts': 0}
+        self.done = False
+        self.exit_code = 0
+
+    def start(self) -> None:
+        """Wait for the run's subscribers, then publish sample 0."""
+        wait_for_subscribers(self, ((self.pub_odom, self.gates[0]),
+                                    (self.pub_clock, self.gates[1])))
+        self.publish_sample()
+        if self.mode == 'realtime':
+            self.create_timer(self.plant.period, self.on_tick)
+
+    def publish_sample(self) -> None:
+        """Publish /clock and odom of the current step."""
+        ns = stamp_ns(self.plant.k, self.period_ns)
+        self.clock_msg.clock = to_time(ns)
+        self.pub_clock.publish(self.clock_msg)
+        self.pub_odom.publish(odometry(ns, *self.plant.state, msg=self.odom_msg))
+
+    def _checked(self, tau_u: float, tau_r: float) -> tuple:
+        if all_finite((tau_u, tau_r)):
+            return tau_u, tau_r
+        self.counts['rejected'] += 1
+        self.get_logger().error(f'non-finite command ({tau_u}, {tau_r}) replaced by zero '
+                                f'thrust ({self.counts["rejected"]} so far)',
+                                throttle_duration_sec=1.0)
+        return 0.0, 0.0
+
+    def advance(self, tau_u: float, tau_r: float) -> None:
+        """Integrate one period with the command; publish the next sample or finish."""
+        self.plant.step(*self._checked(tau_u, tau_r))
+        if self.plant.k >= self.steps:
+            self.done = True
+        else:
+            self.publish_sample()
+
+    def on_command(self, msg: WrenchStamped) -> None:
+        ns = from_time(msg.header.stamp)
+        tau = command_of(msg)
+        if self.mode == 'realtime':
+            self.latest = (ns, *tau)
+            return
+        if ns != stamp_ns(self.plant.k, self.period_ns) or self.done:
+            self.counts['stale'] += 1
+            self.get_logger().warning(f'ignored a command stamped {ns * 1e-9:.3f} s while at '
+                                      f'step {self.plant.k}', throttle_duration_sec=1.0)
+            return
+        self.advance(*tau)
+
+    def on_tick(self) -> None:
+        if self.done:
+            return
+        now = stamp_ns(self.plant.k, self.period_ns)
+        tau = (0.0, 0.0)
+        if self.latest is None or self.latest[0] < now:
+            self.counts['late'] += 1
+        if self.latest is not None:
+            if (now - self.latest[0]) * 1e-9 > self.command_timeout:
+                self.counts['timeouts'] += 1
+            else:
+                tau = self.latest[1:]
+        self.advance(*tau)
+
+    def finish(self) -> None:
+        """Wait until the last samples are acknowledged and report the counters."""
+        finish_publishers((self.pub_odom, self.pub_clock))
+        bad = {k: v for k, v in self.counts.items() if v}
+        if bad:
+            self.get_logger().warning(f'finished with {bad}')
+
+
+def main(args=None) -> int:
+    """Run the plant node."""
+    return run_node(PlantNode, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main(sys.argv))

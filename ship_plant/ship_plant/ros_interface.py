@@ -1,0 +1,260 @@
+"""The ROS side of the vessel boundary: topics, QoS, message conversions, parameters, start-up.
+
+Every node of the SIL (plant, planner, controller, recorder, vessel drivers) takes its topic
+names, QoS profiles and message conversions from here, so that each convention exists once.
+The numeric cores never import this module.
+
+Topics (relative names, resolved in the run's namespace, ``/ship`` by default):
+
+============================  ================================  ==========  ==================
+topic                         type                              publisher   subscribers
+============================  ================================  ==========  ==================
+``odom``                      nav_msgs/msg/Odometry             plant       controller, rec.
+``cmd_wrench``                geometry_msgs/msg/WrenchStamped   controller  plant, recorder
+``reference``                 ship_interfaces/ReferenceState    planner     controller, rec.
+``controller/diagnostics``    ship_interfaces/ControllerDiag..  controller  recorder
+``/clock``                    rosgraph_msgs/msg/Clock           plant       every node
+============================  ================================  ==========  ==================
+
+QoS: every data topic is RELIABLE + KEEP_ALL + VOLATILE (:data:`QOS_DATA`). Each sample is a
+step of a deterministic run that the controller or the plant depends on and the recorder
+must store: RELIABLE so none is dropped, KEEP_ALL so a slow reader (the recorder) applies
+back-pressure instead of losing samples, VOLATILE because late joiners are excluded by the
+start-up gate (:func:`wait_for_subscribers`), not by replaying history. ``/clock`` is published
+the same way; its readers that only need the latest time use :data:`QOS_LATEST`.
+
+Time: sample k of a run is stamped t_k = k * period, computed in integer nanoseconds
+(:func:`stamp_ns`), so stamps match exactly between nodes and a command is matched to its
+odometry and reference by stamp, never by arrival order.
+"""
+
+import dataclasses
+import math
+import sys
+import time
+import typing
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+import rclpy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ship_plant.config import check_value, ConfigError, Spec, spec_of
+from ship_plant.frames import BODY_FRAME, quaternion_from_yaw, WORLD_FRAME, yaw_from_quaternion
+
+TOPIC_ODOM = 'odom'
+TOPIC_COMMAND = 'cmd_wrench'
+TOPIC_REFERENCE = 'reference'
+TOPIC_DIAGNOSTICS = 'controller/diagnostics'
+TOPIC_CLOCK = '/clock'
+
+QOS_DATA = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+QOS_LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+
+NS_PER_S = 1_000_000_000
+
+
+def period_ns(rate_hz: float) -> int:
+    """Return the control period in integer nanoseconds; the rate must divide 1 s evenly."""
+    ns = NS_PER_S / rate_hz
+    if abs(ns - round(ns)) > 1e-6:
+        raise ConfigError(f'control_rate: {rate_hz:g} Hz gives a period of {ns:.3f} ns; use a '
+                          f'rate whose period is a whole number of nanoseconds (e.g. 50, 100)')
+    return int(round(ns))
+
+
+def stamp_ns(k: int, period: int) -> int:
+    """Return the stamp of sample k in nanoseconds."""
+    return k * period
+
+
+def to_time(ns: int) -> Time:
+    """Return a builtin_interfaces/Time for ns nanoseconds."""
+    return Time(sec=ns // NS_PER_S, nanosec=ns % NS_PER_S)
+
+
+def from_time(t: Time) -> int:
+    """Return the nanoseconds of a builtin_interfaces/Time."""
+    return t.sec * NS_PER_S + t.nanosec
+
+
+def odometry(ns: int, x: float, y: float, psi: float, u: float, v: float, r: float,
+             msg: Odometry = None) -> Odometry:
+    """Fill (or make) an Odometry: pose in odom, twist in base_link (REP-105)."""
+    msg = msg or Odometry()
+    msg.header.stamp = to_time(ns)
+    msg.header.frame_id = WORLD_FRAME
+    msg.child_frame_id = BODY_FRAME
+    p = msg.pose.pose
+    p.position.x, p.position.y, p.position.z = x, y, 0.0
+    o = p.orientation
+    o.x, o.y, o.z, o.w = quaternion_from_yaw(psi)
+    t = msg.twist.twist
+    t.linear.x, t.linear.y, t.linear.z = u, v, 0.0
+    t.angular.x, t.angular.y, t.angular.z = 0.0, 0.0, r
+    return msg
+
+
+def state_of(msg: Odometry) -> tuple:
+    """Return (x, y, psi, u, v, r) of an Odometry; psi in (-pi, pi]."""
+    p, o, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+    return (p.x, p.y, yaw_from_quaternion(o.x, o.y, o.z, o.w),
+            t.linear.x, t.linear.y, t.angular.z)
+
+
+def wrench(ns: int, tau_u: float, tau_r: float, msg: WrenchStamped = None) -> WrenchStamped:
+    """Fill (or make) the surge/yaw command: force.x = tau_u [N], torque.z = tau_r [N m]."""
+    msg = msg or WrenchStamped()
+    msg.header.stamp = to_time(ns)
+    msg.header.frame_id = BODY_FRAME
+    msg.wrench.force.x = tau_u
+    msg.wrench.torque.z = tau_r
+    return msg
+
+
+def command_of(msg: WrenchStamped) -> tuple:
+    """Return (tau_u, tau_r) of a command; the other wrench components must be zero."""
+    return msg.wrench.force.x, msg.wrench.torque.z
+
+
+def all_finite(values) -> bool:
+    """Tell whether every value is a finite number."""
+    return all(math.isfinite(v) for v in values)
+
+
+# ---- Parameters -------------------------------------------------------------------------
+
+def _descriptor(name: str, tp, spec) -> ParameterDescriptor:
+    doc = spec.doc + (f' [{spec.unit}]' if spec.unit else '')
+    d = ParameterDescriptor(name=name, description=doc, read_only=True,
+                            additional_constraints=spec.describe())
+    lo = spec.ge if spec.ge is not None else spec.gt
+    hi = spec.le if spec.le is not None else spec.lt
+    if tp is float and lo is not None and hi is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi))]
+    elif tp is int and lo is not None and hi is not None:
+        d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+    return d
+
+
+def declare_record(node, prefix: str, record) -> None:
+    """Declare one read-only, typed ROS parameter per leaf field of record, default = record.
+
+    Nested records become dotted names (``model.m11``, ``disturbance.current.speed``);
+    descriptions, units and ranges come from the fields' Spec.
+    """
+    hints = typing.get_type_hints(type(record))
+    for f in dataclasses.fields(record):
+        value = getattr(record, f.name)
+        if dataclasses.is_dataclass(value):
+            declare_record(node, f'{prefix}{f.name}.', value)
+        else:
+            name = prefix + f.name
+            node.declare_parameter(name, value, _descriptor(name, hints[f.name], spec_of(f)))
+
+
+def read_record(node, prefix: str, record) -> dict:
+    """Return the declared parameters under prefix as the nested dict of record's shape."""
+    data = {}
+    for f in dataclasses.fields(record):
+        value = getattr(record, f.name)
+        if dataclasses.is_dataclass(value):
+            data[f.name] = read_record(node, f'{prefix}{f.name}.', value)
+        else:
+            data[f.name] = node.get_parameter(prefix + f.name).value
+    return data
+
+
+def parameter_overrides(prefix: str, record) -> dict:
+    """Return {dotted name: value} for every leaf of record (what a params file sets).
+
+    A path record also gives ``<prefix>kind``.
+    """
+    out = {}
+    if hasattr(record, 'kind'):
+        out[prefix + 'kind'] = record.kind
+    for f in dataclasses.fields(record):
+        value = getattr(record, f.name)
+        if dataclasses.is_dataclass(value):
+            out.update(parameter_overrides(f'{prefix}{f.name}.', value))
+        else:
+            out[prefix + f.name] = value
+    return out
+
+
+def declare_simple(node, name: str, default, doc: str, unit: str = '', **bounds):
+    """Declare one read-only typed parameter and return its validated value."""
+    spec = Spec(doc=doc, unit=unit, **bounds)
+    value = node.declare_parameter(name, default, _descriptor(name, type(default), spec)).value
+    return check_value(name, type(default), value, spec)
+
+
+# ---- Start-up and shut-down -------------------------------------------------------------
+
+def wait_for_subscribers(node, gates, timeout: float = 30.0) -> None:
+    """Block until each (publisher, count) of gates has at least count matched subscribers.
+
+    A RELIABLE writer delivers every sample to a reader it has matched; a reader matched
+    later misses what came before. So no node publishes its first sample before its
+    publishers have matched every subscriber of the run. This waits on wall time (start-up
+    only; nothing is published meanwhile) without spinning, so no callback runs before.
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        missing = [(pub, n) for pub, n in gates if pub.get_subscription_count() < n]
+        if not missing:
+            return
+        if time.monotonic() > deadline:
+            pub, n = missing[0]
+            raise TimeoutError(f'{pub.topic_name}: {pub.get_subscription_count()} of {n} '
+                               f'subscribers matched within {timeout:g} s')
+        time.sleep(0.002)
+
+
+def finish_publishers(publishers, timeout: float = 10.0) -> bool:
+    """Wait until every subscriber has acknowledged every sample of the publishers."""
+    ok = True
+    for pub in publishers:
+        ok = pub.wait_for_all_acked(rclpy.duration.Duration(seconds=timeout)) and ok
+    return ok
+
+
+def run_node(factory, args=None) -> int:
+    """Run a SIL node until it is done: the common main() of every node.
+
+    factory() builds the node (declaring and validating its parameters); its ``start()`` is
+    called once (start-up gate, first samples), then the node is spun until its ``done`` is
+    true, then ``finish()`` waits for its last samples to be acknowledged. Exit codes: 0 when
+    done, 2 for a bad parameter (one line on stderr), 1 for a start-up timeout or a failed
+    run, 130 on Ctrl-C or an external shutdown.
+    """
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = factory()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        node.start()
+        while not node.done:
+            executor.spin_once(timeout_sec=1.0)
+        node.finish()
+        return node.exit_code
+    except ConfigError as exc:
+        name = node.get_name() if node is not None else 'node'
+        print(f'{name}: bad parameter: {exc}', file=sys.stderr)
+        return 2
+    except TimeoutError as exc:
+        node.get_logger().error(f'start-up failed: {exc}')
+        return 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 130
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

@@ -1,0 +1,230 @@
+"""Bring up a SIL run: one process per node, as ``ros2 launch`` would, and a recorder.
+
+:func:`node_parameters` turns a scenario into each node's ROS parameters (the only place
+where scenario fields are mapped to nodes); :class:`SilRun` starts the processes in an
+isolated ROS domain, follows the recorder's progress, and shuts everything down in order:
+the loop's nodes finish by themselves after the last step (each waits until its last samples
+are acknowledged), then the recorder is stopped and finalises the bag.
+"""
+
+import json
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+import yaml
+
+from ship_plant.ros_interface import (parameter_overrides, TOPIC_CLOCK, TOPIC_COMMAND,
+                                      TOPIC_DIAGNOSTICS, TOPIC_ODOM, TOPIC_REFERENCE)
+from ship_sil.scenario import Scenario
+
+MODULES = {
+    'recorder': 'ship_sil.recorder',
+    'planner': 'ship_planner.planner_node',
+    'controller': 'ship_controller.controller_node',
+    'plant': 'ship_plant.plant_node',
+}
+RECORDED = (
+    (TOPIC_ODOM, 'nav_msgs/msg/Odometry'),
+    (TOPIC_COMMAND, 'geometry_msgs/msg/WrenchStamped'),
+    (TOPIC_REFERENCE, 'ship_interfaces/msg/ReferenceState'),
+    (TOPIC_DIAGNOSTICS, 'ship_interfaces/msg/ControllerDiagnostics'),
+    (TOPIC_CLOCK, 'rosgraph_msgs/msg/Clock'),
+)
+#: /clock subscriptions per node: rclpy's time source (use_sim_time) makes one in every node
+#: but the plant; the planner and the recorder add their own.
+CLOCK_SUBSCRIPTIONS = {'planner': 2, 'controller': 1, 'recorder': 2}
+
+
+def node_parameters(s: Scenario, record: bool, realtime: bool, bag: Path = None,
+                    custom_data: dict = None) -> dict:
+    """Return {node: {parameter: value}} for a run of scenario s."""
+    rec = 1 if record else 0
+    mode = 'realtime' if realtime else 'lockstep'
+    common = {'control_rate': s.control_rate, 'duration': s.duration}
+    params = {
+        'plant': {
+            **common, 'substeps': s.plant_substeps, 'mode': mode,
+            'odom_subscribers': 1 + rec,
+            'clock_subscribers': sum(n for node, n in CLOCK_SUBSCRIPTIONS.items()
+                                     if record or node != 'recorder'),
+            **parameter_overrides('model.', s.model),
+            **parameter_overrides('initial_state.', s.initial_state),
+            **parameter_overrides('disturbance.', s.disturbance),
+            **parameter_overrides('limits.', s.limits),
+        },
+        'planner': {
+            **common, 'substeps': s.planner_substeps, 'use_sim_time': True,
+            'reference_subscribers': 1 + rec,
+            **parameter_overrides('model.', s.model),
+            **parameter_overrides('path.', s.path),
+            **parameter_overrides('reference_initial.', s.reference_initial),
+        },
+        'controller': {
+            **common, 'mode': mode, 'use_sim_time': True,
+            'command_subscribers': 1 + rec, 'diagnostics_subscribers': rec,
+            **parameter_overrides('model.', s.model),
+            **parameter_overrides('gains.', s.gains),
+            **parameter_overrides('limits.', s.limits),
+        },
+    }
+    if record:
+        params['recorder'] = {
+            'use_sim_time': True,
+            'topics': [f'{name}|{tp}' for name, tp in RECORDED],
+            'output': str(bag),
+            'custom_data': json.dumps(custom_data or {}),
+        }
+    return params
+
+
+def _nested(flat: dict) -> dict:
+    out = {}
+    for key, value in flat.items():
+        d = out
+        *parents, leaf = key.split('.')
+        for p in parents:
+            d = d.setdefault(p, {})
+        d[leaf] = value
+    return out
+
+
+def write_params_file(path: Path, flat: dict) -> None:
+    """Write a ROS 2 parameters file that applies flat to any node name."""
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': _nested(flat)}},
+                                   sort_keys=False))
+
+
+class RunFailed(Exception):
+    """A node failed; the message says which and how."""
+
+
+class SilRun:
+    """The processes of one run."""
+
+    def __init__(self, params: dict, env: dict, namespace: str, log_dir: Path,
+                 log_level: str = 'info'):
+        self.params = params
+        self.env = env
+        self.namespace = namespace
+        self.log_dir = Path(log_dir)
+        self.log_level = log_level
+        self.procs = {}
+        self.logs = {}
+        self.progress = {}
+        self.final = None
+        self._tmp = tempfile.TemporaryDirectory(prefix='ship-sil-params-')
+
+    def _start(self, name: str, stdout=None) -> subprocess.Popen:
+        pfile = Path(self._tmp.name) / f'{name}.yaml'
+        write_params_file(pfile, self.params[name])
+        self.logs[name] = open(self.log_dir / f'{name}.log', 'w')
+        cmd = [sys.executable, '-m', MODULES[name], '--ros-args', '-r',
+               f'__ns:={self.namespace}', '--params-file', str(pfile),
+               '--log-level', self.log_level]
+        proc = subprocess.Popen(cmd, env=self.env, stdout=stdout or self.logs[name],
+                                stderr=self.logs[name], text=True)
+        self.procs[name] = proc
+        return proc
+
+    def _read_recorder(self, proc) -> None:
+        for line in proc.stdout:
+            try:
+                data = json.loads(line)
+            except ValueError:
+                self.logs['recorder'].write(line)
+                continue
+            if 'final' in data:
+                self.final = data['final']
+            else:
+                self.progress = data
+
+    def start(self, timeout: float = 30.0) -> None:
+        """Start the recorder (and wait for it), then the loop's nodes."""
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        if 'recorder' in self.params:
+            rec = self._start('recorder', stdout=subprocess.PIPE)
+            threading.Thread(target=self._read_recorder, args=(rec,), daemon=True).start()
+            deadline = time.monotonic() + timeout
+            while 'ready' not in self.progress:
+                if rec.poll() is not None:
+                    raise RunFailed(f'recorder exited with code {rec.returncode} at start-up '
+                                    f'({self.tail("recorder")})')
+                if time.monotonic() > deadline:
+                    raise RunFailed(f'recorder did not start within {timeout:g} s')
+                time.sleep(0.01)
+        for name in ('planner', 'controller', 'plant'):
+            if name in self.params:
+                self._start(name)
+
+    def loop_nodes(self) -> list:
+        """Return the names of the nodes that run the loop (all but the recorder)."""
+        return [n for n in self.procs if n != 'recorder']
+
+    def poll(self):
+        """Return None while running, True when the loop finished, or raise RunFailed."""
+        for name in self.loop_nodes():
+            rc = self.procs[name].poll()
+            if rc not in (None, 0):
+                raise RunFailed(f'{name} exited with {describe_exit(rc)} '
+                                f'({self.tail(name)})')
+        if all(self.procs[n].poll() == 0 for n in self.loop_nodes()):
+            return True
+        return None
+
+    def tail(self, name: str, lines: int = 3) -> str:
+        """Return the last lines of a node's log, for error messages."""
+        self.logs[name].flush()
+        text = (self.log_dir / f'{name}.log').read_text(errors='replace').strip().splitlines()
+        return ' | '.join(text[-lines:]) or 'no output'
+
+    def stop(self, timeout: float = 60.0) -> None:
+        """Stop every process still running (SIGINT, then SIGKILL) and finalise the bag."""
+        for name, proc in self.procs.items():
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + timeout
+        for name, proc in self.procs.items():
+            try:
+                proc.wait(max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        time.sleep(0.05)  # let the reader thread take the recorder's last line
+        for f in self.logs.values():
+            f.close()
+        self._tmp.cleanup()
+
+
+def describe_exit(rc: int) -> str:
+    """Return 'code 1' or 'signal SIGKILL' for a Popen return code."""
+    if rc < 0:
+        try:
+            return f'signal {signal.Signals(-rc).name}'
+        except ValueError:
+            return f'signal {-rc}'
+    return f'code {rc}'
+
+
+def software_revision(root: Path) -> str:
+    """Return `git describe --always --dirty` of the source tree, or 'unknown'."""
+    try:
+        out = subprocess.run(['git', 'describe', '--always', '--dirty', '--abbrev=12'],
+                             cwd=root, capture_output=True, text=True, timeout=10)
+        return out.stdout.strip() or 'unknown'
+    except (OSError, subprocess.SubprocessError):
+        return 'unknown'
+
+
+def environment(base: dict = None) -> dict:
+    """Return the environment of a run's processes (isolated domain, unbuffered output)."""
+    from ship_sil.isolation import isolated_env
+    env = isolated_env(base)
+    env['PYTHONUNBUFFERED'] = '1'
+    env.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
+    return env
+

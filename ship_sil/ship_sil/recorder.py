@@ -1,0 +1,141 @@
+"""Recorder node: every topic of the run into a rosbag2/MCAP bag (see ship_sil.bag).
+
+Subscribes to the topics given in ``topics`` (``name|package/msg/Type`` entries) with raw
+(serialized) subscriptions, RELIABLE + KEEP_ALL like their publishers, and writes the CDR
+bytes as they came. Each message is logged at its sim time: the header stamp for stamped
+types and the clock value for /clock (both the first 8 bytes after the CDR header), so a
+bag's log times do not depend on scheduling.
+
+It stops on SIGINT or SIGTERM: it first takes every message still queued, then finishes
+the MCAP file and writes metadata.yaml. While it runs it prints one JSON line about twice a
+second on stdout (sim time, messages, position error) for run_sil.py's progress display,
+and a final ``{"final": {topic: count}}`` line.
+"""
+
+import importlib
+import json
+import math
+import signal
+import struct
+import sys
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from rclpy.signals import SignalHandlerOptions
+from ship_plant.ros_interface import declare_simple, QOS_DATA, TOPIC_DIAGNOSTICS
+
+from ship_sil.bag import BagWriter, qos_dicts
+
+_STAMP = struct.Struct('<iI')  # builtin_interfaces/Time after the 4-byte CDR (LE) header
+
+
+def message_class(type_name: str):
+    """Return the Python class of 'package/msg/Type'."""
+    pkg, _, name = type_name.split('/')
+    return getattr(importlib.import_module(f'{pkg}.msg'), name)
+
+
+class RecorderNode(Node):
+    """Writes every message of the configured topics to a bag."""
+
+    def __init__(self):
+        super().__init__('recorder')
+        from rclpy.parameter import Parameter
+        self.declare_parameter('topics', Parameter.Type.STRING_ARRAY)
+        topics = self.get_parameter('topics').value
+        output = declare_simple(self, 'output', '', 'bag directory to create')
+        self.custom = json.loads(declare_simple(self, 'custom_data', '{}', 'JSON object '
+                                                'stored in the bag (scenario, revision, ...)'))
+        self.writer = BagWriter(output)
+        self.entries = []  # [subscription, type, channel id or None, count]
+        self.diag_raw = None
+        self.clock_ns = 0
+        for entry in topics:
+            name, _, type_name = entry.partition('|')
+            cls = message_class(type_name)
+            i = len(self.entries)
+            sub = self.create_subscription(cls, name, lambda data, i=i: self.on_message(i, data),
+                                           QOS_DATA, raw=True)
+            self.entries.append([sub, type_name, None, 0])
+        self.total = 0
+
+    def _channel(self, i: int) -> int:
+        sub, type_name, cid, _ = self.entries[i]
+        if cid is None:
+            infos = self.get_publishers_info_by_topic(sub.topic_name)
+            profiles = [info.qos_profile for info in infos] or [QOS_DATA]
+            cid = self.writer.add_topic(sub.topic_name, type_name, qos_dicts(profiles))
+            self.entries[i][2] = cid
+        return cid
+
+    def on_message(self, i: int, data: bytes) -> None:
+        sec, nsec = _STAMP.unpack_from(data, 4)
+        ns = sec * 1_000_000_000 + nsec
+        entry = self.entries[i]
+        self.writer.write(self._channel(i), data, ns, ns, entry[3])
+        entry[3] += 1
+        self.total += 1
+        if entry[1] == 'rosgraph_msgs/msg/Clock':
+            self.clock_ns = ns
+        elif entry[0].topic_name.endswith('/' + TOPIC_DIAGNOSTICS):
+            self.diag_raw = data
+
+    def progress(self) -> dict:
+        """Return what the progress display shows."""
+        out = {'t': self.clock_ns * 1e-9, 'n': self.total}
+        if self.diag_raw is not None:
+            from ship_interfaces.msg import ControllerDiagnostics
+            d = deserialize_message(self.diag_raw, ControllerDiagnostics)
+            out['pos_err'] = math.hypot(d.x_e, d.y_e)
+            out['psi_err'] = abs(d.psi_e)
+        return out
+
+    def close(self) -> dict:
+        """Register topics that got no message, finish the bag and return the counts."""
+        for i in range(len(self.entries)):
+            self._channel(i)
+        self.writer.close(self.custom)
+        return self.writer.counts()
+
+
+def main(args=None) -> int:
+    """Run the recorder until SIGINT/SIGTERM, then finalise the bag."""
+    stop = []
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
+    node = None
+    try:
+        node = RecorderNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        print(json.dumps({'ready': True}), flush=True)
+        last = time.monotonic()
+        while not stop:
+            executor.spin_once(timeout_sec=0.1)
+            if time.monotonic() - last > 0.5:
+                last = time.monotonic()
+                print(json.dumps(node.progress()), flush=True)
+        # Take what is still queued: stop once three passes in a row bring nothing new.
+        quiet, seen = 0, -1
+        while quiet < 3:
+            executor.spin_once(timeout_sec=0.02)
+            quiet = quiet + 1 if node.total == seen else 0
+            seen = node.total
+        counts = node.close()
+        print(json.dumps({'final': counts}), flush=True)
+        return 0
+    except Exception as exc:  # noqa: B902 - report one line, keep the bag closable
+        print(f'recorder: {type(exc).__name__}: {exc}', file=sys.stderr)
+        return 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main(sys.argv))
