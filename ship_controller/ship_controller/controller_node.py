@@ -17,7 +17,10 @@ import sys
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from ship_controller.backstepping import BacksteppingController, Gains
+from ship_controller.ros_messages import diagnostics_msg
 from ship_interfaces.msg import ControllerDiagnostics, ReferenceState
+from ship_planner.ros_messages import reference_of
 from ship_plant.config import from_dict
 from ship_plant.model import ShipParams
 from ship_plant.plant import ActuatorLimits
@@ -26,10 +29,6 @@ from ship_plant.ros_interface import (all_finite, declare_record, declare_simple
                                       read_record, run_node, state_of, TOPIC_COMMAND,
                                       TOPIC_DIAGNOSTICS, TOPIC_ODOM, TOPIC_REFERENCE,
                                       wait_for_subscribers, wrench)
-from ship_planner.ros_messages import reference_of
-
-from ship_controller.backstepping import BacksteppingController, Gains
-from ship_controller.ros_messages import diagnostics_msg
 
 RECORDS = (('model', ShipParams()), ('gains', Gains()), ('limits', ActuatorLimits()))
 
@@ -65,6 +64,7 @@ class ControllerNode(Node):
         self.refs = {}  # stamp ns -> Reference, waiting for their odometry
         self.states = {}  # stamp ns -> state, waiting for their reference
         self.newest_ref = None
+        self.published = 0
         self.cmd_msg = WrenchStamped()
         self.diag_msg = ControllerDiagnostics()
         self.counts = {'rejected_odom': 0, 'rejected_reference': 0, 'reference_late': 0}
@@ -110,11 +110,12 @@ class ControllerNode(Node):
             self.command(ns, state, ref)
 
     def command(self, ns: int, state: tuple, ref) -> None:
-        """Compute and publish the command (and its diagnostics) for stamp ns."""
+        """Publish the command for stamp ns, and its diagnostics."""
         c = self.law.compute(*state, ref)
         k = ns // self.period_ns
         self.pub_cmd.publish(wrench(ns, c.tau_u, c.tau_r, self.cmd_msg))
         self.pub_diag.publish(diagnostics_msg(c, k, ns, self.diag_msg))
+        self.published += 1
         if self.mode == 'realtime':  # forget references that can no longer be used
             for old in [t for t in self.refs if t <= ns]:
                 del self.refs[old]
@@ -124,6 +125,8 @@ class ControllerNode(Node):
     def finish(self) -> None:
         """Wait until the plant and recorder have every command."""
         finish_publishers((self.pub_cmd, self.pub_diag))
+        self.get_logger().info(f'published {self.pub_cmd.topic_name}={self.published} '
+                               f'{self.pub_diag.topic_name}={self.published}')
         bad = {k: v for k, v in self.counts.items() if v}
         if bad:
             self.get_logger().warning(f'finished with {bad}')

@@ -1,10 +1,9 @@
 """Conversion of the controller's Diagnostics to ship_interfaces/ControllerDiagnostics."""
 
+from ship_controller.backstepping import Command
 from ship_interfaces.msg import ControllerDiagnostics
 from ship_plant.frames import WORLD_FRAME
 from ship_plant.ros_interface import to_time
-
-from ship_controller.backstepping import Command
 
 
 def diagnostics_msg(cmd: Command, k: int, ns: int,

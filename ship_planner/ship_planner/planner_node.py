@@ -12,16 +12,15 @@ import sys
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from ship_interfaces.msg import ReferenceState
+from ship_planner.paths import path_from_dict, PATHS, Sinusoid
+from ship_planner.planner import Planner, ReferenceInitial
+from ship_planner.ros_messages import reference_msg
 from ship_plant.config import from_dict
 from ship_plant.model import ShipParams
 from ship_plant.ros_interface import (declare_record, declare_simple, finish_publishers,
                                       from_time, period_ns, QOS_DATA, QOS_LATEST, read_record,
                                       run_node, stamp_ns, TOPIC_CLOCK, TOPIC_REFERENCE,
                                       wait_for_subscribers)
-
-from ship_planner.paths import PATHS, path_from_dict, Sinusoid
-from ship_planner.planner import Planner, ReferenceInitial
-from ship_planner.ros_messages import reference_msg
 
 
 class PlannerNode(Node):
@@ -79,6 +78,7 @@ class PlannerNode(Node):
     def finish(self) -> None:
         """Wait until the controller and recorder have every sample."""
         finish_publishers((self.pub,), timeout=60.0)
+        self.get_logger().info(f'published {self.pub.topic_name}={self.planner.k}')
 
 
 def main(args=None) -> int:

@@ -1,10 +1,9 @@
 """Conversions between the planner's Reference and ship_interfaces/ReferenceState."""
 
 from ship_interfaces.msg import ReferenceState
+from ship_planner.planner import Reference
 from ship_plant.frames import WORLD_FRAME
 from ship_plant.ros_interface import from_time, to_time
-
-from ship_planner.planner import Reference
 
 
 def reference_msg(ref: Reference, k: int, ns: int, msg: ReferenceState = None) -> ReferenceState:

@@ -136,6 +136,8 @@ class PlantNode(Node):
     def finish(self) -> None:
         """Wait until the last samples are acknowledged and report the counters."""
         finish_publishers((self.pub_odom, self.pub_clock))
+        self.get_logger().info(f'published {self.pub_odom.topic_name}={self.plant.k} '
+                               f'{self.pub_clock.topic_name}={self.plant.k}')
         bad = {k: v for k, v in self.counts.items() if v}
         if bad:
             self.get_logger().warning(f'finished with {bad}')

@@ -14,9 +14,8 @@ import signal
 import sys
 import time
 
-import yaml
-
 from ship_plant.config import ConfigError
+import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 LOG_LEVELS = ('debug', 'info', 'warn', 'error', 'fatal')

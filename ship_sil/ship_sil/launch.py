@@ -16,11 +16,10 @@ import tempfile
 import threading
 import time
 
-import yaml
-
 from ship_plant.ros_interface import (parameter_overrides, TOPIC_CLOCK, TOPIC_COMMAND,
                                       TOPIC_DIAGNOSTICS, TOPIC_ODOM, TOPIC_REFERENCE)
 from ship_sil.scenario import Scenario
+import yaml
 
 MODULES = {
     'recorder': 'ship_sil.recorder',
@@ -227,4 +226,3 @@ def environment(base: dict = None) -> dict:
     env['PYTHONUNBUFFERED'] = '1'
     env.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
     return env
-

@@ -1,0 +1,120 @@
+"""The SIL end to end: real node processes over real DDS, bags read by an independent reader."""
+
+import math
+
+from conftest import ROOT
+import numpy as np
+import pytest
+from ship_sil.closed_loop import settling_time, simulate
+from ship_sil.scenario import BUILTIN
+from sil_helpers import published_counts, read_mcap, run_sil
+import yaml
+
+pytestmark = pytest.mark.ros
+TOPICS = ('/clock', '/ship/odom', '/ship/reference', '/ship/cmd_wrench',
+          '/ship/controller/diagnostics')
+
+
+@pytest.fixture(scope='module')
+def paper_bag(tmp_path_factory):
+    bag = tmp_path_factory.mktemp('sil') / 'paper'
+    proc = run_sil('--out', bag)
+    assert 'position error < 0.1 m from t =' in proc.stdout
+    return bag
+
+
+@pytest.fixture(scope='module')
+def paper_msgs(paper_bag):
+    return read_mcap(paper_bag)
+
+
+def _yaw(q):
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def test_every_topic_has_one_message_per_step(paper_bag, paper_msgs):
+    steps = BUILTIN['paper'].steps
+    assert steps == 22500
+    assert {t: len(m) for t, m in paper_msgs.items()} == {t: steps for t in TOPICS}
+    # The count in the bag equals the count each node published.
+    assert published_counts(paper_bag) == {t: steps for t in TOPICS}
+    meta = yaml.safe_load((paper_bag / 'metadata.yaml').read_text())
+    info = meta['rosbag2_bagfile_information']
+    assert {t['topic_metadata']['name']: t['message_count']
+            for t in info['topics_with_message_count']} == {t: steps for t in TOPICS}
+
+
+def test_stamps_are_sim_time_steps(paper_msgs):
+    for topic in TOPICS:
+        times = np.array([ts for ts, _, _ in paper_msgs[topic]])
+        np.testing.assert_array_equal(np.sort(times), np.arange(22500) * 20_000_000)
+
+
+def test_paper_results_from_the_bag_alone(paper_msgs):
+    odom = {ts: m for ts, m, _ in paper_msgs['/ship/odom']}
+    ref = {ts: m for ts, m, _ in paper_msgs['/ship/reference']}
+    t = np.array(sorted(odom)) * 1e-9
+    pos = np.array([math.hypot(odom[k].pose.pose.position.x - ref[k].x,
+                               odom[k].pose.pose.position.y - ref[k].y) for k in sorted(odom)])
+    head = np.array([abs(math.remainder(_yaw(odom[k].pose.pose.orientation) - ref[k].yaw,
+                                        2 * math.pi)) for k in sorted(odom)])
+    assert settling_time(t, pos, 0.1) < 65.0
+    assert settling_time(t, head, 0.05) < 2.0
+
+
+def test_odometry_matches_the_offline_closed_loop(paper_msgs):
+    offline = simulate(BUILTIN['paper'])
+    odom = sorted(paper_msgs['/ship/odom'], key=lambda x: x[0])
+    xy = np.array([[m.pose.pose.position.x, m.pose.pose.position.y] for _, m, _ in odom])
+    assert np.abs(xy - offline.state[:, :2]).max() <= 1e-6
+    cmd = sorted(paper_msgs['/ship/cmd_wrench'], key=lambda x: x[0])
+    tau = np.array([[m.wrench.force.x, m.wrench.torque.z] for _, m, _ in cmd])
+    assert np.abs(tau - offline.cmd).max() <= 1e-6
+
+
+def test_bag_is_self_describing(paper_bag):
+    info = yaml.safe_load((paper_bag / 'metadata.yaml').read_text())
+    custom = info['rosbag2_bagfile_information']['custom_data']
+    scenario = yaml.safe_load(custom['scenario'])
+    assert scenario['name'] == 'paper' and scenario['gains']['k'] == 0.03
+    assert scenario['model']['m22'] == 250.0 and scenario['duration'] == 450.0
+    assert custom['command_line'].startswith('scripts/run_sil.py --out ')
+    assert custom['revision'] not in ('', 'unknown')
+    for topic in info['rosbag2_bagfile_information']['topics_with_message_count']:
+        qos = topic['topic_metadata']['offered_qos_profiles']
+        assert qos and qos[0]['reliability'] == 'reliable', topic
+
+
+def test_bag_reads_with_rosbags_too(paper_bag):
+    from rosbags.highlevel import AnyReader
+    with AnyReader([paper_bag]) as reader:
+        assert {c.topic for c in reader.connections} == set(TOPICS)
+        assert reader.message_count == 5 * 22500
+        conn = next(c for c in reader.connections if c.topic == '/ship/reference')
+        _, _, raw = next(reader.messages(connections=[conn]))
+        msg = reader.deserialize(raw, conn.msgtype)
+        assert msg.step == 0 and math.isclose(msg.u, 0.3)
+
+
+def test_two_runs_give_identical_payloads(tmp_path):
+    payloads = []
+    for i in range(2):
+        run_sil('--scenario', 'paper_drag', '--duration', 40, '--out', tmp_path / f'run{i}')
+        msgs = read_mcap(tmp_path / f'run{i}')
+        payloads.append({t: sorted((ts, raw) for ts, _, raw in m) for t, m in msgs.items()})
+    assert payloads[0].keys() == set(TOPICS)
+    assert payloads[0] == payloads[1]
+
+
+def test_bad_arguments_exit_2_without_traceback(tmp_path):
+    (tmp_path / 'exists').mkdir()
+    cases = [(['--scenario', 'nope'], 'not a built-in scenario'),
+             (['--duration', '-3'], '--duration: must be a positive number'),
+             (['--out', tmp_path / 'exists'], 'exists; choose another directory or add '
+                                              '--overwrite')]
+    for args, message in cases:
+        proc = run_sil(*args, check=False, timeout=60)
+        assert proc.returncode == 2, proc.stderr
+        assert message in proc.stderr and 'Traceback' not in proc.stderr
+    assert list((tmp_path / 'exists').iterdir()) == []
+    assert not (ROOT / 'bags' / 'nope').exists()
