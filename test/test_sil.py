@@ -1,6 +1,7 @@
 """The SIL end to end: real node processes over real DDS, bags read by an independent reader."""
 
 import math
+import re
 
 from conftest import ROOT
 import numpy as np
@@ -97,13 +98,23 @@ def test_bag_reads_with_rosbags_too(paper_bag):
 
 
 def test_two_runs_give_identical_payloads(tmp_path):
+    # The second run also uses the other executor: the result must not depend on it.
     payloads = []
-    for i in range(2):
-        run_sil('--scenario', 'paper_drag', '--duration', 40, '--out', tmp_path / f'run{i}')
+    for i, executor in enumerate(('events', 'single')):
+        run_sil('--scenario', 'paper_drag', '--duration', 40, '--executor', executor,
+                '--out', tmp_path / f'run{i}')
         msgs = read_mcap(tmp_path / f'run{i}')
         payloads.append({t: sorted((ts, raw) for ts, _, raw in m) for t, m in msgs.items()})
     assert payloads[0].keys() == set(TOPICS)
     assert payloads[0] == payloads[1]
+
+
+def test_realtime_mode_paces_to_the_wall_clock(tmp_path):
+    proc = run_sil('--duration', 4, '--realtime', '--out', tmp_path / 'rt')
+    m = re.search(r'stepping took ([0-9.]+) s \(([0-9.]+)x real time', proc.stdout)
+    assert m and 3.7 < float(m.group(1)) < 5.0, proc.stdout
+    counts = {t: len(v) for t, v in read_mcap(tmp_path / 'rt').items()}
+    assert counts == {t: 200 for t in TOPICS}
 
 
 def test_bad_arguments_exit_2_without_traceback(tmp_path):

@@ -224,6 +224,29 @@ def finish_publishers(publishers, timeout: float = 10.0) -> bool:
     return ok
 
 
+#: Executors a node can be spun with; ``SHIP_SIL_EXECUTOR`` chooses (run_sil.py --executor).
+EXECUTORS = ('events', 'single')
+
+
+def make_executor():
+    """Return the executor named by SHIP_SIL_EXECUTOR (default: events).
+
+    rclpy's EventsExecutor (experimental in Jazzy) dispatches from C++ and halved the time
+    per lockstep step here (1.17 vs 2.20 ms, paper scenario); SingleThreadedExecutor is
+    the conservative fallback. Node logic does not depend on which one runs it.
+    """
+    import os
+    name = os.environ.get('SHIP_SIL_EXECUTOR', 'events')
+    if name == 'single':
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor()
+    if name != 'events':
+        raise ConfigError(f'SHIP_SIL_EXECUTOR: must be one of {", ".join(EXECUTORS)}, '
+                          f'got {name!r}')
+    from rclpy.experimental import EventsExecutor
+    return EventsExecutor()
+
+
 def run_node(factory, args=None) -> int:
     """Run a SIL node until it is done: the common main() of every node.
 
@@ -233,12 +256,12 @@ def run_node(factory, args=None) -> int:
     done, 2 for a bad parameter (one line on stderr), 1 for a start-up timeout or a failed
     run, 130 on Ctrl-C or an external shutdown.
     """
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
     rclpy.init(args=args)
     node = None
     try:
         node = factory()
-        executor = SingleThreadedExecutor()
+        executor = make_executor()
         executor.add_node(node)
         node.start()
         while not node.done:

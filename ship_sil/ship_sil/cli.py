@@ -44,6 +44,9 @@ def parse_args(argv):
     p.add_argument('--namespace', default='/ship', help='ROS namespace of the run (/ship)')
     p.add_argument('--log-level', default='info', choices=LOG_LEVELS,
                    help='ROS log level of the nodes')
+    p.add_argument('--executor', choices=('events', 'single'), default='events',
+                   help='rclpy executor of the nodes: events (EventsExecutor, fastest) or '
+                        'single (SingleThreadedExecutor)')
     p.add_argument('--smoke', action='store_true',
                    help='only check that two processes talk over DDS, then exit')
     return p.parse_args(argv)
@@ -107,11 +110,13 @@ def run(args) -> int:
         shutil.rmtree(bag)
     params = node_parameters(scenario, bag is not None, args.realtime, bag, custom)
     env = environment()
+    env['SHIP_SIL_EXECUTOR'] = args.executor
     run_name = bag.name if bag else f'norecord_{os.getpid()}'
     sil = SilRun(params, env, args.namespace, ROOT / 'log' / 'runs' / run_name, args.log_level)
     tty = sys.stdout.isatty()
     print(f'run_sil: scenario {scenario.name}, {scenario.duration:g} s at '
-          f'{scenario.control_rate:g} Hz, {custom["mode"]}, ROS domain {env["ROS_DOMAIN_ID"]}'
+          f'{scenario.control_rate:g} Hz, {custom["mode"]}, {args.executor} executor, ROS domain '
+          f'{env["ROS_DOMAIN_ID"]}'
           f', namespace {args.namespace}; bag: {bag or "none (--no-record)"}', flush=True)
     t0 = time.monotonic()
     interrupted = None
@@ -162,16 +167,20 @@ def run(args) -> int:
             print(f'run_sil: the bag holds everything recorded until the fault: {bag}',
                   file=sys.stderr)
         return code
-    summary(scenario, bag, sil.final, wall, time.monotonic() - t0)
+    final = sil.final or {}
+    stepping = final.get('stepping_wall_s') or wall
+    summary(scenario, bag, final.get('final'), stepping, time.monotonic() - t0, sil.warnings())
     return 0
 
 
-def summary(scenario, bag, counts, wall, total) -> None:
+def summary(scenario, bag, counts, stepping, total, warnings) -> None:
     """Print the run's outcome from its bag."""
     steps = scenario.steps
-    print(f'run_sil: done: {scenario.duration:g} s simulated in {wall:.2f} s '
-          f'({scenario.duration / wall:.1f}x real time; {total:.2f} s with bring-up and '
-          f'shut-down)')
+    print(f'run_sil: done: {scenario.duration:g} s simulated; stepping took {stepping:.2f} s '
+          f'({scenario.duration / stepping:.1f}x real time, {stepping / steps * 1e3:.3f} ms per '
+          f'step); {total:.2f} s in all with bring-up and shut-down')
+    for w in warnings:
+        print(f'  {w}')
     if bag is None:
         return
     from ship_sil.analysis import tracking_summary

@@ -138,7 +138,7 @@ class SilRun:
                 self.logs['recorder'].write(line)
                 continue
             if 'final' in data:
-                self.final = data['final']
+                self.final = data
             else:
                 self.progress = data
 
@@ -180,6 +180,16 @@ class SilRun:
         self.logs[name].flush()
         text = (self.log_dir / f'{name}.log').read_text(errors='replace').strip().splitlines()
         return ' | '.join(text[-lines:]) or 'no output'
+
+    def warnings(self) -> list:
+        """Return the nodes' end-of-run counter reports (late, rejected, stale data)."""
+        out = []
+        for name in self.logs:
+            path = self.log_dir / f'{name}.log'
+            for line in path.read_text(errors='replace').splitlines():
+                if 'finished with' in line:
+                    out.append(f'{name}: {line.split("finished with", 1)[1].strip()}')
+        return out
 
     def stop(self, timeout: float = 60.0) -> None:
         """Stop every process still running (SIGINT, then SIGKILL) and finalise the bag."""

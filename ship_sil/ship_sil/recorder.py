@@ -9,7 +9,8 @@ bag's log times do not depend on scheduling.
 It stops on SIGINT or SIGTERM: it first takes every message still queued, then finishes
 the MCAP file and writes metadata.yaml. While it runs it prints one JSON line about twice a
 second on stdout (sim time, messages, position error) for run_sil.py's progress display,
-and a final ``{"final": {topic: count}}`` line.
+and a final ``{"final": {topic: count}, "stepping_wall_s": ...}`` line (the wall time from
+the first to the last message, reported as the run's stepping time).
 """
 
 import importlib
@@ -21,11 +22,10 @@ import sys
 import time
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
-from ship_plant.ros_interface import declare_simple, QOS_DATA, TOPIC_DIAGNOSTICS
+from ship_plant.ros_interface import declare_simple, make_executor, QOS_DATA, TOPIC_DIAGNOSTICS
 
 from ship_sil.bag import BagWriter, qos_dicts
 
@@ -61,6 +61,7 @@ class RecorderNode(Node):
                                            QOS_DATA, raw=True)
             self.entries.append([sub, type_name, None, 0])
         self.total = 0
+        self.first_wall = self.last_wall = None  # for the reported stepping time only
 
     def _channel(self, i: int) -> int:
         sub, type_name, cid, _ = self.entries[i]
@@ -72,6 +73,9 @@ class RecorderNode(Node):
         return cid
 
     def on_message(self, i: int, data: bytes) -> None:
+        if self.first_wall is None:
+            self.first_wall = time.monotonic()
+        self.last_wall = time.monotonic()
         sec, nsec = _STAMP.unpack_from(data, 4)
         ns = sec * 1_000_000_000 + nsec
         entry = self.entries[i]
@@ -110,7 +114,7 @@ def main(args=None) -> int:
     node = None
     try:
         node = RecorderNode()
-        executor = SingleThreadedExecutor()
+        executor = make_executor()
         executor.add_node(node)
         print(json.dumps({'ready': True}), flush=True)
         last = time.monotonic()
@@ -126,7 +130,8 @@ def main(args=None) -> int:
             quiet = quiet + 1 if node.total == seen else 0
             seen = node.total
         counts = node.close()
-        print(json.dumps({'final': counts}), flush=True)
+        stepping = (node.last_wall - node.first_wall) if node.first_wall is not None else None
+        print(json.dumps({'final': counts, 'stepping_wall_s': stepping}), flush=True)
         return 0
     except Exception as exc:  # noqa: B902 - report one line, keep the bag closable
         print(f'recorder: {type(exc).__name__}: {exc}', file=sys.stderr)
