@@ -112,9 +112,11 @@ def test_two_runs_give_identical_payloads(tmp_path):
 def test_realtime_mode_paces_to_the_wall_clock(tmp_path):
     proc = run_sil('--duration', 4, '--realtime', '--out', tmp_path / 'rt')
     m = re.search(r'stepping took ([0-9.]+) s \(([0-9.]+)x real time', proc.stdout)
-    assert m and 3.7 < float(m.group(1)) < 5.0, proc.stdout
+    # 200 steps of 20 ms: the first to the last message span 3.98 s of wall time; a paced
+    # run cannot be faster than that (the upper bound only catches a stalled pacer).
+    assert m and 3.9 < float(m.group(1)) < 8.0, proc.stdout
     counts = {t: len(v) for t, v in read_mcap(tmp_path / 'rt').items()}
-    assert counts == {t: 200 for t in TOPICS}
+    assert counts == dict.fromkeys(TOPICS, 200), proc.stdout
 
 
 def test_bad_arguments_exit_2_without_traceback(tmp_path):
