@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>ship_plant</exec_depend>
+  <exec_depend>ship_planner</exec_depend>
   <exec_depend>ship_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>rclpy</exec_depend>

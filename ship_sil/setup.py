@@ -18,6 +18,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'recorder = ship_sil.recorder:main',
+            'pingpong = ship_sil.pingpong:main',
             'smoke_talker = ship_sil.smoke:talker_main',
             'smoke_listener = ship_sil.smoke:listener_main',
         ],

@@ -25,7 +25,10 @@ def test_colcon_installs_every_package(workspace):
     for pkg in ('ship_interfaces', 'ship_plant', 'ship_planner', 'ship_controller', 'ship_sil'):
         assert (index / pkg).exists(), pkg
         assert (workspace / 'share' / pkg / 'package.xml').exists(), pkg
-    assert (workspace / 'lib' / 'ship_sil' / 'smoke_talker').exists()
+    for pkg, exe in (('ship_plant', 'plant_node'), ('ship_planner', 'planner_node'),
+                     ('ship_controller', 'controller_node'), ('ship_sil', 'recorder'),
+                     ('ship_sil', 'smoke_talker')):
+        assert (workspace / 'lib' / pkg / exe).exists(), (pkg, exe)
     site = workspace / 'lib' / f'python{sys.version_info[0]}.{sys.version_info[1]}' / \
         'site-packages'
     assert (site / 'ship_interfaces' / 'msg' / '_reference_state.py').exists()

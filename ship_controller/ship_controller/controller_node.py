@@ -13,6 +13,7 @@ and produces no command.
 """
 
 import sys
+import time
 
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
@@ -26,7 +27,7 @@ from ship_plant.model import ShipParams
 from ship_plant.plant import ActuatorLimits
 from ship_plant.ros_interface import (all_finite, declare_record, declare_simple,
                                       finish_publishers, from_time, period_ns, QOS_DATA,
-                                      read_record, run_node, state_of, TOPIC_COMMAND,
+                                      read_record, run_node, state_of, Timing, TOPIC_COMMAND,
                                       TOPIC_DIAGNOSTICS, TOPIC_ODOM, TOPIC_REFERENCE,
                                       wait_for_subscribers, wrench)
 
@@ -48,6 +49,9 @@ class ControllerNode(Node):
                                      'cmd_wrench to wait for before the first command', ge=0),
                       declare_simple(self, 'diagnostics_subscribers', 0, 'subscribers of '
                                      'controller/diagnostics to wait for', ge=0))
+        self.timing = Timing(declare_simple(
+            self, 'report_timing', False, 'log the wall time from odometry arrival to '
+            'command publication (p50, p99) at the end'))
         cfg = {}
         for name, default in RECORDS:
             declare_record(self, name + '.', default)
@@ -65,6 +69,7 @@ class ControllerNode(Node):
         self.states = {}  # stamp ns -> state, waiting for their reference
         self.newest_ref = None
         self.published = 0
+        self.t_odom = 0.0
         self.cmd_msg = WrenchStamped()
         self.diag_msg = ControllerDiagnostics()
         self.counts = {'rejected_odom': 0, 'rejected_reference': 0, 'reference_late': 0}
@@ -77,6 +82,7 @@ class ControllerNode(Node):
                                     (self.pub_diag, self.gates[1])))
 
     def on_odom(self, msg: Odometry) -> None:
+        self.t_odom = time.perf_counter()
         state = state_of(msg)
         if not all_finite(state):
             self.counts['rejected_odom'] += 1
@@ -114,6 +120,7 @@ class ControllerNode(Node):
         c = self.law.compute(*state, ref)
         k = ns // self.period_ns
         self.pub_cmd.publish(wrench(ns, c.tau_u, c.tau_r, self.cmd_msg))
+        self.timing.add(time.perf_counter() - self.t_odom)
         self.pub_diag.publish(diagnostics_msg(c, k, ns, self.diag_msg))
         self.published += 1
         if self.mode == 'realtime':  # forget references that can no longer be used
@@ -127,6 +134,7 @@ class ControllerNode(Node):
         finish_publishers((self.pub_cmd, self.pub_diag))
         self.get_logger().info(f'published {self.pub_cmd.topic_name}={self.published} '
                                f'{self.pub_diag.topic_name}={self.published}')
+        self.timing.report(self, 'odom_to_command')
         bad = {k: v for k, v in self.counts.items() if v}
         if bad:
             self.get_logger().warning(f'finished with {bad}')

@@ -18,6 +18,7 @@ zero thrust.
 """
 
 import sys
+import time
 
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
@@ -29,7 +30,8 @@ from ship_plant.model import ShipParams
 from ship_plant.plant import ActuatorLimits, Disturbance, Plant, ShipState
 from ship_plant.ros_interface import (all_finite, command_of, declare_record, declare_simple,
                                       finish_publishers, from_time, odometry, period_ns, QOS_DATA,
-                                      read_record, run_node, stamp_ns, to_time, TOPIC_CLOCK,
+                                      read_record, run_node, stamp_ns, Timing, to_time,
+                                      TOPIC_CLOCK,
                                       TOPIC_COMMAND, TOPIC_ODOM, wait_for_subscribers)
 
 RECORDS = (('model', ShipParams()), ('initial_state', ShipState()),
@@ -55,6 +57,10 @@ class PlantNode(Node):
                                      'wait for before the first sample', ge=0),
                       declare_simple(self, 'clock_subscribers', 0, 'subscribers of /clock to '
                                      'wait for before the first sample', ge=0))
+        self.timing = Timing(declare_simple(
+            self, 'report_timing', False, 'realtime: log the jitter of the step period '
+            '(|wall interval - period|, p50, p99) at the end'))
+        self.last_tick = None
         cfg = {}
         for name, default in RECORDS:
             declare_record(self, name + '.', default)
@@ -122,6 +128,10 @@ class PlantNode(Node):
     def on_tick(self) -> None:
         if self.done:
             return
+        now_wall = time.perf_counter()
+        if self.last_tick is not None:
+            self.timing.add(abs(now_wall - self.last_tick - self.plant.period))
+        self.last_tick = now_wall
         now = stamp_ns(self.plant.k, self.period_ns)
         tau = (0.0, 0.0)
         if self.latest is None or self.latest[0] < now:
@@ -138,6 +148,7 @@ class PlantNode(Node):
         finish_publishers((self.pub_odom, self.pub_clock))
         self.get_logger().info(f'published {self.pub_odom.topic_name}={self.plant.k} '
                                f'{self.pub_clock.topic_name}={self.plant.k}')
+        self.timing.report(self, 'period_jitter')
         bad = {k: v for k, v in self.counts.items() if v}
         if bad:
             self.get_logger().warning(f'finished with {bad}')

@@ -30,6 +30,7 @@ odometry and reference by stamp, never by arrival order.
 
 import dataclasses
 import math
+import os
 import sys
 import time
 import typing
@@ -235,7 +236,6 @@ def make_executor():
     per lockstep step here (1.17 vs 2.20 ms, paper scenario); SingleThreadedExecutor is
     the conservative fallback. Node logic does not depend on which one runs it.
     """
-    import os
     name = os.environ.get('SHIP_SIL_EXECUTOR', 'events')
     if name == 'single':
         from rclpy.executors import SingleThreadedExecutor
@@ -245,6 +245,32 @@ def make_executor():
                           f'got {name!r}')
     from rclpy.experimental import EventsExecutor
     return EventsExecutor()
+
+
+class Timing:
+    """Wall-clock samples for reports (latency, period jitter); never used for control."""
+
+    def __init__(self, enabled: bool):
+        self.enabled = enabled
+        self.samples = []
+
+    def add(self, seconds: float) -> None:
+        """Record one sample (if enabled)."""
+        if self.enabled:
+            self.samples.append(seconds)
+
+    def report(self, node, what: str) -> None:
+        """Log 'timing <what> {n, p50_us, p99_us, max_us}' as one JSON line."""
+        if not self.enabled or not self.samples:
+            return
+        import json
+        s = sorted(self.samples)
+
+        def pct(q):
+            return round(s[min(len(s) - 1, int(q * len(s)))] * 1e6, 1)
+
+        node.get_logger().info(f'timing {what} ' + json.dumps(
+            {'n': len(s), 'p50_us': pct(0.5), 'p99_us': pct(0.99), 'max_us': pct(1.0)}))
 
 
 def run_node(factory, args=None) -> int:
@@ -264,8 +290,16 @@ def run_node(factory, args=None) -> int:
         executor = make_executor()
         executor.add_node(node)
         node.start()
+        profile_dir = os.environ.get('SHIP_SIL_PROFILE')
+        if profile_dir:  # measurement aid: cProfile of the spin loop, one file per node
+            import cProfile
+            prof = cProfile.Profile()
+            prof.enable()
         while not node.done:
             executor.spin_once(timeout_sec=1.0)
+        if profile_dir:
+            prof.disable()
+            prof.dump_stats(os.path.join(profile_dir, f'{node.get_name()}.prof'))
         node.finish()
         return node.exit_code
     except ConfigError as exc:

@@ -47,6 +47,10 @@ def parse_args(argv):
     p.add_argument('--executor', choices=('events', 'single'), default='events',
                    help='rclpy executor of the nodes: events (EventsExecutor, fastest) or '
                         'single (SingleThreadedExecutor)')
+    p.add_argument('--report-timing', action='store_true',
+                   help='measure odometry-to-command latency and (realtime) period jitter')
+    p.add_argument('--profile', type=Path, metavar='DIR',
+                   help='write a cProfile of the spin loop of each node to DIR/<node>.prof')
     p.add_argument('--smoke', action='store_true',
                    help='only check that two processes talk over DDS, then exit')
     return p.parse_args(argv)
@@ -108,9 +112,13 @@ def run(args) -> int:
     }
     if bag is not None and bag.exists():  # --overwrite
         shutil.rmtree(bag)
-    params = node_parameters(scenario, bag is not None, args.realtime, bag, custom)
+    params = node_parameters(scenario, bag is not None, args.realtime, bag, custom,
+                             args.report_timing)
     env = environment()
     env['SHIP_SIL_EXECUTOR'] = args.executor
+    if args.profile:
+        args.profile.mkdir(parents=True, exist_ok=True)
+        env['SHIP_SIL_PROFILE'] = str(args.profile.resolve())
     run_name = bag.name if bag else f'norecord_{os.getpid()}'
     sil = SilRun(params, env, args.namespace, ROOT / 'log' / 'runs' / run_name, args.log_level)
     tty = sys.stdout.isatty()
@@ -167,26 +175,41 @@ def run(args) -> int:
             print(f'run_sil: the bag holds everything recorded until the fault: {bag}',
                   file=sys.stderr)
         return code
+    t_end = time.monotonic()
     final = sil.final or {}
-    stepping = final.get('stepping_wall_s') or wall
-    summary(scenario, bag, final.get('final'), stepping, time.monotonic() - t0, sil.warnings())
+    phases = {'total': t_end - t0, 'stepping': wall}
+    if final.get('first_message') is not None:
+        phases = {'bring_up': final['first_message'] - t0,
+                  'stepping': final['last_message'] - final['first_message'],
+                  'shut_down': t_end - final['last_message'], 'total': t_end - t0}
+    summary(scenario, bag, final.get('final'), phases, sil.reports())
     return 0
 
 
-def summary(scenario, bag, counts, stepping, total, warnings) -> None:
-    """Print the run's outcome from its bag."""
+def summary(scenario, bag, counts, phases, reports) -> None:
+    """Print the run's outcome from its bag and the nodes' reports."""
     steps = scenario.steps
+    stepping = phases['stepping']
+    split = ''
+    if 'bring_up' in phases:
+        split = (f' (bring-up {phases["bring_up"]:.2f} s, shut-down and bag '
+                 f'{phases["shut_down"]:.2f} s)')
     print(f'run_sil: done: {scenario.duration:g} s simulated; stepping took {stepping:.2f} s '
           f'({scenario.duration / stepping:.1f}x real time, {stepping / steps * 1e3:.3f} ms per '
-          f'step); {total:.2f} s in all with bring-up and shut-down')
-    for w in warnings:
+          f'step); {phases["total"]:.2f} s in all{split}')
+    for w in reports['warnings']:
         print(f'  {w}')
+    for what, t in reports['timing'].items():
+        print(f'  timing {what}: p50 {t["p50_us"]:.0f} us, p99 {t["p99_us"]:.0f} us, '
+              f'max {t["max_us"]:.0f} us over {t["n"]} samples')
     if bag is None:
         return
     from ship_sil.analysis import tracking_summary
     print(f'  bag: {bag}')
+    published = reports['published']
     for topic, n in sorted((counts or {}).items()):
-        print(f'  {topic:<32} {n:7d} messages (expected {steps})')
+        print(f'  {topic:<32} {n:7d} messages recorded, {published.get(topic, "?")} published '
+              f'(expected {steps})')
     s = tracking_summary(bag)
     print(f'  position error < 0.1 m from t = {s["position_settling_s"]:.2f} s, heading '
           f'error < 0.05 rad from t = {s["heading_settling_s"]:.2f} s')

@@ -40,7 +40,7 @@ CLOCK_SUBSCRIPTIONS = {'planner': 2, 'controller': 1, 'recorder': 2}
 
 
 def node_parameters(s: Scenario, record: bool, realtime: bool, bag: Path = None,
-                    custom_data: dict = None) -> dict:
+                    custom_data: dict = None, report_timing: bool = False) -> dict:
     """Return {node: {parameter: value}} for a run of scenario s."""
     rec = 1 if record else 0
     mode = 'realtime' if realtime else 'lockstep'
@@ -48,6 +48,7 @@ def node_parameters(s: Scenario, record: bool, realtime: bool, bag: Path = None,
     params = {
         'plant': {
             **common, 'substeps': s.plant_substeps, 'mode': mode,
+            'report_timing': report_timing,
             'odom_subscribers': 1 + rec,
             'clock_subscribers': sum(n for node, n in CLOCK_SUBSCRIPTIONS.items()
                                      if record or node != 'recorder'),
@@ -64,7 +65,7 @@ def node_parameters(s: Scenario, record: bool, realtime: bool, bag: Path = None,
             **parameter_overrides('reference_initial.', s.reference_initial),
         },
         'controller': {
-            **common, 'mode': mode, 'use_sim_time': True,
+            **common, 'mode': mode, 'use_sim_time': True, 'report_timing': report_timing,
             'command_subscribers': 1 + rec, 'diagnostics_subscribers': rec,
             **parameter_overrides('model.', s.model),
             **parameter_overrides('gains.', s.gains),
@@ -181,14 +182,26 @@ class SilRun:
         text = (self.log_dir / f'{name}.log').read_text(errors='replace').strip().splitlines()
         return ' | '.join(text[-lines:]) or 'no output'
 
-    def warnings(self) -> list:
-        """Return the nodes' end-of-run counter reports (late, rejected, stale data)."""
-        out = []
+    def reports(self) -> dict:
+        """Return what the nodes reported at the end of the run, from their logs.
+
+        {'warnings': [counter reports of late, rejected or stale data], 'published':
+        {topic: count}, 'timing': {what: {n, p50_us, p99_us, max_us}}}
+        """
+        out = {'warnings': [], 'published': {}, 'timing': {}}
         for name in self.logs:
             path = self.log_dir / f'{name}.log'
             for line in path.read_text(errors='replace').splitlines():
                 if 'finished with' in line:
-                    out.append(f'{name}: {line.split("finished with", 1)[1].strip()}')
+                    out['warnings'].append(f'{name}: '
+                                           f'{line.split("finished with", 1)[1].strip()}')
+                elif ']: published ' in line:
+                    for item in line.split(']: published ', 1)[1].split():
+                        topic, _, n = item.partition('=')
+                        out['published'][topic] = int(n)
+                elif ']: timing ' in line:
+                    what, _, data = line.split(']: timing ', 1)[1].partition(' ')
+                    out['timing'][what] = json.loads(data)
         return out
 
     def stop(self, timeout: float = 60.0) -> None:

@@ -9,8 +9,9 @@ bag's log times do not depend on scheduling.
 It stops on SIGINT or SIGTERM: it first takes every message still queued, then finishes
 the MCAP file and writes metadata.yaml. While it runs it prints one JSON line about twice a
 second on stdout (sim time, messages, position error) for run_sil.py's progress display,
-and a final ``{"final": {topic: count}, "stepping_wall_s": ...}`` line (the wall time from
-the first to the last message, reported as the run's stepping time).
+and a final ``{"final": {topic: count}, "first_message": t, "last_message": t}`` line, with
+the CLOCK_MONOTONIC times of the first and last message (run_sil.py reports bring-up,
+stepping and shut-down from them).
 """
 
 import importlib
@@ -130,8 +131,8 @@ def main(args=None) -> int:
             quiet = quiet + 1 if node.total == seen else 0
             seen = node.total
         counts = node.close()
-        stepping = (node.last_wall - node.first_wall) if node.first_wall is not None else None
-        print(json.dumps({'final': counts, 'stepping_wall_s': stepping}), flush=True)
+        print(json.dumps({'final': counts, 'first_message': node.first_wall,
+                          'last_message': node.last_wall}), flush=True)
         return 0
     except Exception as exc:  # noqa: B902 - report one line, keep the bag closable
         print(f'recorder: {type(exc).__name__}: {exc}', file=sys.stderr)

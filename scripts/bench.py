@@ -1,0 +1,173 @@
+#!/usr/bin/env python3
+"""Benchmark the SIL: lockstep speed against the middleware floor, loss, real-time latency.
+
+Usage: python scripts/bench.py [--quick] [--json FILE] [--profile]
+
+Measures, in one run on this machine:
+
+1. the middleware floor: a bare two-process rclpy ping-pong round trip (ship_sil.pingpong,
+   same DDS, QoS and executor as the nodes);
+2. the ``paper`` scenario (450 s) in lockstep at 50 Hz and at 100 Hz: bring-up, stepping and
+   shut-down wall times, real-time factor, per-step cost and its ratio to the floor, and
+   messages published and recorded per topic;
+3. 30 s of ``--realtime`` at 50 Hz: odometry-to-command latency (p50, p99) in the
+   controller and the jitter of the plant's step period;
+4. with ``--profile``: where each node's time goes (cProfile of the spin loops).
+
+Prints a table and writes the numbers as JSON (default: log/bench.json). Nothing is asserted:
+this is a measurement, not a test. ``--quick`` shortens every part (for a smoke check).
+"""
+
+import argparse
+import json
+import os
+from pathlib import Path
+import platform
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _env  # noqa: E402
+
+
+def cpu_model() -> str:
+    """Return the CPU model name of this machine."""
+    try:
+        for line in Path('/proc/cpuinfo').read_text().splitlines():
+            if line.startswith('model name'):
+                return line.split(':', 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or 'unknown'
+
+
+def floor(count: int) -> dict:
+    """Measure the ping-pong round trip; return its statistics in microseconds."""
+    from ship_sil.isolation import isolated_env
+    env = isolated_env()
+    echo = subprocess.Popen([sys.executable, '-m', 'ship_sil.pingpong', 'echo',
+                             '--timeout', '300'], env=env)
+    try:
+        out = subprocess.run([sys.executable, '-m', 'ship_sil.pingpong', 'ping', '--count',
+                              str(count)], env=env, capture_output=True, text=True,
+                             timeout=300, check=True).stdout
+    finally:
+        echo.terminate()
+        echo.wait(30)
+    rtt = sorted(json.loads(out)['rtt_s'])
+    return {'n': len(rtt), 'median_us': statistics.median(rtt) * 1e6,
+            'p99_us': rtt[int(0.99 * (len(rtt) - 1))] * 1e6,
+            'mean_us': statistics.fmean(rtt) * 1e6}
+
+
+def run_sil(args: list) -> dict:
+    """Run scripts/run_sil.py and parse its summary."""
+    proc = subprocess.run([sys.executable, str(_env.ROOT / 'scripts' / 'run_sil.py'), *args],
+                          capture_output=True, text=True, timeout=1800)
+    if proc.returncode != 0:
+        raise SystemExit(f'bench: run_sil.py {" ".join(args)} failed:\n{proc.stderr[-2000:]}')
+    out = proc.stdout
+    m = re.search(r'stepping took ([0-9.]+) s \(([0-9.]+)x real time, ([0-9.]+) ms per step\);'
+                  r' ([0-9.]+) s in all(?: \(bring-up ([0-9.]+) s, shut-down and bag '
+                  r'([0-9.]+) s\))?', out)
+    res = {'stepping_s': float(m.group(1)), 'rtf': float(m.group(2)),
+           'per_step_us': float(m.group(3)) * 1e3, 'total_s': float(m.group(4))}
+    if m.group(5):
+        res.update(bring_up_s=float(m.group(5)), shut_down_s=float(m.group(6)))
+    res['topics'] = {t: {'recorded': int(r), 'published': int(p), 'expected': int(e)}
+                     for t, r, p, e in re.findall(
+                         r'^\s+(\S+)\s+(\d+) messages recorded, (\d+) published '
+                         r'\(expected (\d+)\)', out, re.M)}
+    res['timing'] = {w: {'p50_us': float(a), 'p99_us': float(b), 'max_us': float(c)}
+                     for w, a, b, c in re.findall(
+                         r'timing (\S+): p50 (\d+) us, p99 (\d+) us, max (\d+) us', out)}
+    res['warnings'] = re.findall(r'^\s+(\w+: \{.*\})$', out, re.M)
+    return res
+
+
+def profile_summary(prof_dir: Path, top: int = 6) -> dict:
+    """Return, per node, the share of its spin loop in the numeric core and the top calls."""
+    import pstats
+    core = ('ship_plant/plant.py', 'ship_plant/model.py', 'ship_planner/planner.py',
+            'ship_planner/paths.py', 'ship_controller/backstepping.py')
+    out = {}
+    for f in sorted(prof_dir.glob('*.prof')):
+        st = pstats.Stats(str(f))
+        total = st.total_tt
+        core_tt = sum(v[2] for k, v in st.stats.items() if any(c in k[0] for c in core))
+        rows = sorted(st.stats.items(), key=lambda kv: kv[1][2], reverse=True)[:top]
+        out[f.stem] = {
+            'total_s': total, 'numeric_core_share': core_tt / total if total else 0.0,
+            'top_own_time': [(f'{Path(k[0]).name}:{k[2]}', round(v[2] / total, 3))
+                             for k, v in rows]}
+    return out
+
+
+def main() -> int:
+    _env.ensure()
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument('--quick', action='store_true', help='short runs (a smoke check)')
+    p.add_argument('--json', type=Path, default=_env.ROOT / 'log' / 'bench.json')
+    p.add_argument('--profile', action='store_true', help='also profile a lockstep run')
+    args = p.parse_args()
+    duration = ['--duration', '30'] if args.quick else []
+    results = {'machine': {'cpu': cpu_model(), 'cores': os.cpu_count(),
+                           'python': platform.python_version()}}
+    with tempfile.TemporaryDirectory(prefix='ship-bench-') as tmp:
+        tmp = Path(tmp)
+        print('bench: middleware floor (ping-pong) ...', flush=True)
+        results['floor'] = floor(1000 if args.quick else 5000)
+        scen100 = tmp / 'paper_100hz.yaml'
+        scen100.write_text('base: paper\nname: paper_100hz\ncontrol_rate: 100\n')
+        for label, scen in (('lockstep_50hz', 'paper'), ('lockstep_100hz', str(scen100))):
+            print(f'bench: {label} ...', flush=True)
+            results[label] = run_sil(['--scenario', scen, *duration, '--out',
+                                      str(tmp / label)])
+            results[label]['ratio_to_floor'] = (results[label]['per_step_us']
+                                                / results['floor']['median_us'])
+        print('bench: realtime_50hz ...', flush=True)
+        results['realtime_50hz'] = run_sil(['--realtime', '--duration', '10' if args.quick
+                                            else '30', '--report-timing', '--out',
+                                            str(tmp / 'rt')])
+        if args.profile:
+            print('bench: profiled lockstep run ...', flush=True)
+            run_sil(['--duration', '60', '--profile', str(tmp / 'prof'), '--no-record'])
+            results['profile'] = profile_summary(tmp / 'prof')
+    report(results)
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(results, indent=2) + '\n')
+    print(f'bench: results written to {args.json}')
+    return 0
+
+
+def report(r: dict) -> None:
+    """Print the results as a table."""
+    m, f = r['machine'], r['floor']
+    print(f'\nmachine: {m["cpu"]}, {m["cores"]} cores, Python {m["python"]}')
+    print(f'middleware floor (ping-pong round trip): median {f["median_us"]:.0f} us, '
+          f'p99 {f["p99_us"]:.0f} us over {f["n"]}')
+    print(f'\n{"run":<16}{"bring-up":>10}{"stepping":>10}{"shut-down":>11}{"RTF":>8}'
+          f'{"us/step":>9}{"x floor":>9}  loss')
+    for label in ('lockstep_50hz', 'lockstep_100hz', 'realtime_50hz'):
+        x = r[label]
+        lost = sum(t['published'] - t['recorded'] for t in x['topics'].values())
+        ratio = f'{x["ratio_to_floor"]:9.2f}' if 'ratio_to_floor' in x else f'{"":>9}'
+        print(f'{label:<16}{x.get("bring_up_s", 0):9.2f}s{x["stepping_s"]:9.2f}s'
+              f'{x.get("shut_down_s", 0):10.2f}s{x["rtf"]:8.1f}{x["per_step_us"]:9.0f}'
+              f'{ratio}  {lost} of {sum(t["published"] for t in x["topics"].values())}')
+    for what, t in r['realtime_50hz']['timing'].items():
+        print(f'realtime {what}: p50 {t["p50_us"]:.0f} us, p99 {t["p99_us"]:.0f} us, '
+              f'max {t["max_us"]:.0f} us')
+    for w in r['realtime_50hz']['warnings']:
+        print(f'realtime counters: {w}')
+    for node, pr in r.get('profile', {}).items():
+        top = ', '.join(f'{name} {share:.0%}' for name, share in pr['top_own_time'][:4])
+        print(f'profile {node}: numeric core {pr["numeric_core_share"]:.1%} of the spin loop; '
+              f'top: {top}')
+
+
+if __name__ == '__main__':
+    sys.exit(main())
