@@ -1,42 +1,182 @@
-"""Metrics of a run computed from its bag alone (no ROS needed)."""
+"""Metrics of a run computed from its bag alone (no ROS needed).
 
+:func:`load_run` turns a bag into aligned arrays (one row per control step, joined by
+stamp); :func:`metrics` computes what ``analyze_bag.py`` writes to metrics.json. Errors are
+computed from the recorded odometry and reference, not taken from the controller's
+diagnostics, so a bag from any controller (or a real vessel) is analysed the same way.
+"""
+
+from dataclasses import dataclass
+import math
 from pathlib import Path
 
 import numpy as np
+import yaml
 
-from ship_sil.bag import BagError, read_messages
+from ship_sil.bag import bag_metadata, BagError, read_messages
 from ship_sil.closed_loop import settling_time
 
+#: Topic suffixes a bag must have to be analysed, and those used when present.
+REQUIRED = ('odom', 'reference', 'cmd_wrench')
+OPTIONAL = ('controller/diagnostics', '/clock')
 
-def find_topic(topics, suffix: str) -> str:
-    """Return the one topic of a bag whose name ends with suffix."""
+
+def find_topic(topics, suffix: str, required: bool = True):
+    """Return the one topic of a bag whose name ends with suffix (None if optional)."""
     hits = [t for t in topics if t == suffix or t.endswith('/' + suffix.lstrip('/'))]
-    if len(hits) != 1:
-        raise BagError(f'the bag has {len(hits)} topics named *{suffix} '
-                       f'(topics: {", ".join(sorted(topics)) or "none"})')
-    return hits[0]
+    if len(hits) == 1:
+        return hits[0]
+    if not hits and not required:
+        return None
+    raise BagError(f'the bag has {len(hits)} topics named *{suffix} where one is needed '
+                   f'(topics: {", ".join(sorted(topics)) or "none"})')
 
 
-def diagnostics_arrays(bag: Path) -> dict:
-    """Return t, x_e, y_e, psi_e, v4 arrays of a bag's controller diagnostics."""
+@dataclass
+class Run:
+    """A recorded run as arrays, one row per control step (stamps common to all topics)."""
+
+    bag: Path
+    scenario: dict
+    t: np.ndarray  # [s]
+    state: np.ndarray  # x, y, psi, u, v, r
+    ref: np.ndarray  # x_r, y_r, psi_r, u_r, v_r, r_r, tau_ur, tau_rr
+    cmd: np.ndarray  # tau_u, tau_r
+    diag: np.ndarray  # x_e, y_e, psi_e, z_u, z_v, z_r, v4, saturated (NaN if not recorded)
+    stamps: dict  # topic -> sorted log times [s]
+
+    @property
+    def position_error(self) -> np.ndarray:
+        """Return |(x - x_r, y - y_r)| [m]."""
+        return np.hypot(self.state[:, 0] - self.ref[:, 0], self.state[:, 1] - self.ref[:, 1])
+
+    @property
+    def heading_error(self) -> np.ndarray:
+        """Return |wrap(psi - psi_r)| [rad]."""
+        d = self.state[:, 2] - self.ref[:, 2]
+        return np.abs(np.remainder(d + np.pi, 2 * np.pi) - np.pi)
+
+
+def _yaw(q) -> float:
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def load_run(bag: Path) -> Run:
+    """Read a bag into a Run.
+
+    :raises BagError: when bag is not a bag or lacks odometry, reference or commands
+    """
+    bag = Path(bag)
     msgs = read_messages(bag)
-    topic = find_topic(msgs, 'controller/diagnostics')
-    rows = [(ts * 1e-9, m.x_e, m.y_e, m.psi_e, m.v4) for ts, m in msgs[topic]]
-    if not rows:
-        raise BagError(f'{bag}: {topic} has no messages')
-    a = np.array(rows)
-    return {'t': a[:, 0], 'x_e': a[:, 1], 'y_e': a[:, 2], 'psi_e': a[:, 3], 'v4': a[:, 4]}
+    names = {s: find_topic(msgs, s) for s in REQUIRED}
+    names.update({s: find_topic(msgs, s, required=False) for s in OPTIONAL})
+    odom = {ts: m for ts, m in msgs[names['odom']]}
+    ref = {ts: m for ts, m in msgs[names['reference']]}
+    cmd = {ts: m for ts, m in msgs[names['cmd_wrench']]}
+    diag = {ts: m for ts, m in msgs[names['controller/diagnostics']]} \
+        if names['controller/diagnostics'] else {}
+    keys = sorted(set(odom) & set(ref) & set(cmd))
+    if not keys:
+        raise BagError(f'{bag}: no control step has odometry, reference and command together')
+    nan8 = [math.nan] * 8
+    state = np.array([[o.pose.pose.position.x, o.pose.pose.position.y,
+                       _yaw(o.pose.pose.orientation), o.twist.twist.linear.x,
+                       o.twist.twist.linear.y, o.twist.twist.angular.z]
+                      for o in (odom[k] for k in keys)])
+    refs = np.array([[r.x, r.y, r.yaw, r.u, r.v, r.r, r.tau_u, r.tau_r]
+                     for r in (ref[k] for k in keys)])
+    cmds = np.array([[c.wrench.force.x, c.wrench.torque.z] for c in (cmd[k] for k in keys)])
+    diags = np.array([[d.x_e, d.y_e, d.psi_e, d.z_u, d.z_v, d.z_r, d.v4, float(d.saturated)]
+                      if d is not None else nan8 for d in (diag.get(k) for k in keys)])
+    custom = bag_metadata(bag)
+    scenario = yaml.safe_load(custom['scenario']) if 'scenario' in custom else {}
+    stamps = {t: np.array([ts for ts, _ in v]) * 1e-9 for t, v in msgs.items()}
+    return Run(bag, scenario, np.array(keys) * 1e-9, state, refs, cmds, diags, stamps)
+
+
+def topic_stats(times: np.ndarray) -> dict:
+    """Return count, mean rate, largest gap and number of gaps (> 1.5 median period)."""
+    times = np.sort(times)
+    if len(times) < 2:
+        return {'count': int(len(times)), 'rate_hz': 0.0, 'max_gap_s': 0.0, 'gaps': 0}
+    dt = np.diff(times)
+    period = float(np.median(dt))
+    span = float(times[-1] - times[0])
+    return {'count': int(len(times)),
+            'rate_hz': (len(times) - 1) / span if span > 0 else 0.0,
+            'max_gap_s': float(dt.max()),
+            'gaps': int(np.count_nonzero(dt > 1.5 * period)) if period > 0 else 0}
+
+
+def metrics(run: Run, position_threshold: float = 0.1, heading_threshold: float = 0.05,
+            transient: float = None) -> dict:
+    """Return the metrics of a run (what metrics.json holds).
+
+    transient: start of the "after the transient" window [s]; default the later of the two
+    settling times, or 70 s (the paper's zoom) when an error never settles.
+    """
+    pos, head = run.position_error, run.heading_error
+    ts_pos = settling_time(run.t, pos, position_threshold)
+    ts_head = settling_time(run.t, head, heading_threshold)
+    if transient is None:
+        transient = max(ts_pos, ts_head)
+        if not math.isfinite(transient):
+            transient = 70.0
+    late = run.t >= transient
+    if not late.any():
+        late = np.zeros_like(late)
+        late[-1] = True
+
+    def rms(a):
+        return float(np.sqrt(np.mean(np.square(a))))
+
+    period = float(np.median(np.diff(run.t))) if len(run.t) > 1 else 0.0
+    saturated = run.diag[:, 7]
+    return {
+        'bag': str(run.bag),
+        'thresholds': {'position_m': position_threshold, 'heading_rad': heading_threshold},
+        'position_settling_s': ts_pos,
+        'heading_settling_s': ts_head,
+        'transient_s': float(transient),
+        'after_transient': {
+            'position_rms_m': rms(pos[late]), 'position_max_m': float(pos[late].max()),
+            'heading_rms_rad': rms(head[late]), 'heading_max_rad': float(head[late].max()),
+        },
+        'final': {'position_m': float(pos[-1]), 'heading_rad': float(head[-1])},
+        'control_effort': {
+            'tau_u_rms_n': rms(run.cmd[:, 0]), 'tau_u_peak_n': float(np.abs(run.cmd[:, 0]).max()),
+            'tau_r_rms_nm': rms(run.cmd[:, 1]),
+            'tau_r_peak_nm': float(np.abs(run.cmd[:, 1]).max()),
+            'time_in_saturation_s': float(np.nansum(saturated) * period)
+            if not np.isnan(saturated).all() else None,
+        },
+        'steps': int(len(run.t)),
+        'topics': {topic: topic_stats(times) for topic, times in sorted(run.stamps.items())},
+        'scenario': run.scenario,
+    }
 
 
 def tracking_summary(bag: Path, position_threshold: float = 0.1,
                      heading_threshold: float = 0.05) -> dict:
-    """Return settling times and final errors of a recorded run."""
-    d = diagnostics_arrays(bag)
-    pos = np.hypot(d['x_e'], d['y_e'])
-    head = np.abs(d['psi_e'])
-    return {
-        'position_settling_s': settling_time(d['t'], pos, position_threshold),
-        'heading_settling_s': settling_time(d['t'], head, heading_threshold),
-        'final_position_error_m': float(pos[-1]),
-        'final_heading_error_rad': float(head[-1]),
-    }
+    """Return settling times and final errors of a recorded run (run_sil.py's summary)."""
+    m = metrics(load_run(bag), position_threshold, heading_threshold)
+    return {'position_settling_s': m['position_settling_s'],
+            'heading_settling_s': m['heading_settling_s'],
+            'final_position_error_m': m['final']['position_m'],
+            'final_heading_error_rad': m['final']['heading_rad']}
+
+
+def compare(a: dict, b: dict) -> list:
+    """Return rows (metric, value a, value b, b - a) for the numeric metrics of two runs."""
+    rows = []
+
+    def walk(x, y, prefix):
+        for key in x:
+            if key in ('topics', 'scenario', 'bag', 'thresholds') or key not in y:
+                continue
+            if isinstance(x[key], dict):
+                walk(x[key], y[key], f'{prefix}{key}.')
+            elif isinstance(x[key], (int, float)) and isinstance(y[key], (int, float)):
+                rows.append((prefix + key, x[key], y[key], y[key] - x[key]))
+    walk(a, b, '')
+    return rows
