@@ -3,5 +3,26 @@
 from pathlib import Path
 import sys
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / 'scripts'))  # for `import _env`
+
+
+@pytest.fixture(scope='session')
+def paper_bag(tmp_path_factory):
+    """Return a bag of the full paper scenario, run once per test session through the SIL."""
+    from sil_helpers import run_sil
+    bag = tmp_path_factory.mktemp('sil') / 'paper'
+    proc = run_sil('--out', bag)
+    assert 'position error < 0.1 m from t =' in proc.stdout
+    return bag
+
+
+@pytest.fixture(scope='session')
+def short_bag(tmp_path_factory):
+    """Return a bag of 10 s of the paper scenario."""
+    from sil_helpers import run_sil
+    bag = tmp_path_factory.mktemp('sil') / 'short'
+    run_sil('--duration', 10, '--out', bag)
+    return bag

@@ -17,14 +17,6 @@ TOPICS = ('/clock', '/ship/odom', '/ship/reference', '/ship/cmd_wrench',
 
 
 @pytest.fixture(scope='module')
-def paper_bag(tmp_path_factory):
-    bag = tmp_path_factory.mktemp('sil') / 'paper'
-    proc = run_sil('--out', bag)
-    assert 'position error < 0.1 m from t =' in proc.stdout
-    return bag
-
-
-@pytest.fixture(scope='module')
 def paper_msgs(paper_bag):
     return read_mcap(paper_bag)
 

@@ -11,10 +11,9 @@ import math
 from pathlib import Path
 
 import numpy as np
-import yaml
-
 from ship_sil.bag import bag_metadata, BagError, read_messages
 from ship_sil.closed_loop import settling_time
+import yaml
 
 #: Topic suffixes a bag must have to be analysed, and those used when present.
 REQUIRED = ('odom', 'reference', 'cmd_wrench')
@@ -70,11 +69,11 @@ def load_run(bag: Path) -> Run:
     msgs = read_messages(bag)
     names = {s: find_topic(msgs, s) for s in REQUIRED}
     names.update({s: find_topic(msgs, s, required=False) for s in OPTIONAL})
-    odom = {ts: m for ts, m in msgs[names['odom']]}
-    ref = {ts: m for ts, m in msgs[names['reference']]}
-    cmd = {ts: m for ts, m in msgs[names['cmd_wrench']]}
-    diag = {ts: m for ts, m in msgs[names['controller/diagnostics']]} \
-        if names['controller/diagnostics'] else {}
+    odom = dict(msgs[names['odom']])
+    ref = dict(msgs[names['reference']])
+    cmd = dict(msgs[names['cmd_wrench']])
+    diag = dict(msgs[names['controller/diagnostics']]) if names['controller/diagnostics'] \
+        else {}
     keys = sorted(set(odom) & set(ref) & set(cmd))
     if not keys:
         raise BagError(f'{bag}: no control step has odometry, reference and command together')

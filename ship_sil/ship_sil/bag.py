@@ -6,8 +6,9 @@ format version 9, storage ``mcap``), as ``ros2 bag record -s mcap`` makes it:
 * every channel has a ``ros2msg`` schema with the full message definition (dependencies
   appended rosbag2-style), ``cdr`` message encoding and its publishers' offered QoS
   profiles in the channel metadata;
-* chunks are zstd-compressed, :data:`CHUNK_SIZE` bytes at most before compression, so a
-  writer killed mid-run loses at most the chunk in progress;
+* chunks are zstd-compressed and end at :data:`CHUNK_SIZE` bytes before compression or when
+  the recorder flushes (every 0.5 s of wall time), so a writer killed mid-run loses at most
+  the last half second; :func:`recover` turns what is left into a valid bag;
 * the run's scenario, software revision and command line are stored both in the MCAP
   metadata record ``ship_sil`` and in metadata.yaml's ``custom_data``.
 
@@ -21,6 +22,7 @@ from mcap.writer import CompressionType, Writer
 import yaml
 
 CHUNK_SIZE = 256 * 1024
+METADATA_NAME = 'ship_sil'  # the MCAP metadata record with scenario, revision, command line
 INFINITE = {'sec': 9223372036, 'nsec': 854775807}  # rmw's "infinite" duration
 
 
@@ -70,13 +72,16 @@ def qos_dicts(profiles) -> list:
 class BagWriter:
     """Write a rosbag2/MCAP bag from serialized (CDR) messages."""
 
-    def __init__(self, directory: Path, chunk_size: int = CHUNK_SIZE):
+    def __init__(self, directory: Path, custom_data: dict, chunk_size: int = CHUNK_SIZE):
         self.dir = Path(directory)
         self.dir.mkdir(parents=True, exist_ok=True)
         self.file_name = f'{self.dir.name}_0.mcap'
         self.file = open(self.dir / self.file_name, 'xb')
         self.mcap = Writer(self.file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
         self.mcap.start(profile='ros2', library='ship_sil')
+        # Written first, so that a bag whose writer is killed still says what run it was.
+        self.custom = {k: str(v) for k, v in custom_data.items()}
+        self.mcap.add_metadata(METADATA_NAME, self.custom)
         self.schemas = {}
         self.topics = {}  # channel id -> [topic, type, qos, count, hash]
         self.t_min, self.t_max = None, None
@@ -106,14 +111,17 @@ class BagWriter:
         if self.t_max is None or log_ns > self.t_max:
             self.t_max = log_ns
 
+    def flush(self) -> None:
+        """End the chunk in progress and hand everything to the OS (survives a SIGKILL)."""
+        self.mcap.flush()
+
     def counts(self) -> dict:
         """Return {topic: messages written}."""
         return {t[0]: t[3] for t in self.topics.values()}
 
-    def close(self, custom_data: dict) -> None:
+    def close(self) -> None:
         """Finish the MCAP file (summary, index) and write metadata.yaml."""
-        custom = {k: str(v) for k, v in custom_data.items()}
-        self.mcap.add_metadata('ship_sil', custom)
+        custom = self.custom
         self.mcap.finish()
         self.file.close()
         start = self.t_min or 0
@@ -176,3 +184,62 @@ def bag_metadata(bag: Path) -> dict:
     except (OSError, KeyError, TypeError, yaml.YAMLError):
         raise BagError(f'{bag}: not a bag directory (no readable metadata.yaml)') from None
     return info.get('custom_data') or {}
+
+
+def recover(src: Path, dst: Path) -> dict:
+    """Salvage every complete chunk of a damaged bag (e.g. its recorder was killed) into dst.
+
+    Reads the MCAP file of src as a stream, up to the first incomplete or corrupt record, and
+    writes a new, valid bag with all the messages read. Returns a report: messages recovered
+    per topic, whether the tail was incomplete, and, when the bag names its scenario, the
+    messages the scenario plans per topic and how many of them are not in the recovered bag.
+
+    :raises BagError: when src holds no MCAP file, or not one message can be read
+    """
+    from mcap.exceptions import McapError
+    from mcap.records import Channel, Message, Metadata, Schema
+    from mcap.stream_reader import StreamReader
+    src, dst = Path(src), Path(dst)
+    files = sorted(src.glob('*.mcap')) if src.is_dir() else [src]
+    if not files or not files[0].is_file():
+        raise BagError(f'{src}: no .mcap file to recover')
+    if dst.exists():
+        raise BagError(f'{dst}: exists; choose another output directory')
+    schemas, channels, cids, custom = {}, {}, {}, {}
+    writer, truncated, error = None, False, ''
+    seq = {}
+    with open(files[0], 'rb') as f:
+        try:
+            for rec in StreamReader(f, validate_crcs=True).records:
+                if isinstance(rec, Metadata) and rec.name == METADATA_NAME:
+                    custom = dict(rec.metadata)
+                elif isinstance(rec, Schema):
+                    schemas[rec.id] = rec.name
+                elif isinstance(rec, Channel):
+                    channels[rec.id] = rec
+                elif isinstance(rec, Message):
+                    if writer is None:
+                        writer = BagWriter(dst, custom)
+                    if rec.channel_id not in cids:
+                        ch = channels[rec.channel_id]
+                        qos = yaml.safe_load(ch.metadata.get('offered_qos_profiles', '')) or []
+                        cids[rec.channel_id] = writer.add_topic(ch.topic, schemas[ch.schema_id],
+                                                                qos)
+                    cid = cids[rec.channel_id]
+                    writer.write(cid, rec.data, rec.log_time, rec.publish_time,
+                                 seq.setdefault(cid, 0))
+                    seq[cid] += 1
+        except (McapError, EOFError, ValueError, KeyError, OSError) as exc:
+            truncated, error = True, f'{type(exc).__name__}: {exc}'
+    if writer is None:
+        raise BagError(f'{files[0]}: not one complete message could be read ({error})')
+    writer.close()
+    counts = writer.counts()
+    report = {'source': str(files[0]), 'output': str(dst), 'recovered': counts,
+              'incomplete_tail': truncated, 'stopped_at': error}
+    if 'scenario' in custom:
+        sc = yaml.safe_load(custom['scenario'])
+        planned = int(round(sc['duration'] * sc['control_rate']))
+        report['planned_per_topic'] = planned
+        report['not_recovered'] = {t: planned - n for t, n in counts.items()}
+    return report

@@ -63,7 +63,8 @@ def figures(runs, out: Path, zoom: float = 70.0, prefix: str = '') -> list:
         ax.plot(run.ref[:, 0], run.ref[:, 1], 'k', linestyle=ls, linewidth=1.0,
                 label=f'reference (x_r, y_r){"" if len(runs) == 1 else ", " + _label(run, i)}')
         ax.plot(run.state[:, 0], run.state[:, 1], 'C0' if i == 0 else 'C3', linestyle=ls,
-                linewidth=1.4, label=f'ship (x, y){"" if len(runs) == 1 else ", " + _label(run, i)}')
+                linewidth=1.4,
+                label=f'ship (x, y){"" if len(runs) == 1 else ", " + _label(run, i)}')
         ax.plot(run.state[0, 0], run.state[0, 1], 'o', color='C0' if i == 0 else 'C3')
     ax.set_xlabel('x [m] (odom, east)')
     ax.set_ylabel('y [m] (odom, north)')

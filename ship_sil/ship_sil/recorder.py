@@ -50,7 +50,7 @@ class RecorderNode(Node):
         output = declare_simple(self, 'output', '', 'bag directory to create')
         self.custom = json.loads(declare_simple(self, 'custom_data', '{}', 'JSON object '
                                                 'stored in the bag (scenario, revision, ...)'))
-        self.writer = BagWriter(output)
+        self.writer = BagWriter(output, self.custom)
         self.entries = []  # [subscription, type, channel id or None, count]
         self.diag_raw = None
         self.clock_ns = 0
@@ -102,7 +102,7 @@ class RecorderNode(Node):
         """Register topics that got no message, finish the bag and return the counts."""
         for i in range(len(self.entries)):
             self._channel(i)
-        self.writer.close(self.custom)
+        self.writer.close()
         return self.writer.counts()
 
 
@@ -121,8 +121,9 @@ def main(args=None) -> int:
         last = time.monotonic()
         while not stop:
             executor.spin_once(timeout_sec=0.1)
-            if time.monotonic() - last > 0.5:
+            if time.monotonic() - last > 0.5:  # wall time: display and flushing only
                 last = time.monotonic()
+                node.writer.flush()
                 print(json.dumps(node.progress()), flush=True)
         # Take what is still queued: stop once three passes in a row bring nothing new.
         quiet, seen = 0, -1

@@ -1,0 +1,240 @@
+"""Controller re-simulation: recorded odometry and reference through the current controller.
+
+The real controller node runs as its own process, over ROS, with the parameters of the
+bag's scenario (optionally changed with ``--set key=value``). A driver node feeds it the
+recorded serialized reference and odometry samples in recorded order, one step at a time
+(every reference up to a stamp, then the odometry of that stamp, then it waits for the
+command of that stamp), and compares each command and diagnostics message with the recorded
+one. An unchanged controller reproduces the recording bit for bit; any other gives a report
+of the differences per topic and field. Works for real-vessel bags too: the plant is not
+involved.
+"""
+
+import argparse
+import json
+from pathlib import Path
+import subprocess
+import sys
+import tempfile
+import time
+
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+import rclpy
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from ship_interfaces.msg import ControllerDiagnostics, ReferenceState
+from ship_plant.config import ConfigError
+from ship_plant.ros_interface import (make_executor, QOS_DATA, TOPIC_COMMAND,
+                                      TOPIC_DIAGNOSTICS, TOPIC_ODOM, TOPIC_REFERENCE)
+from ship_sil.analysis import find_topic
+from ship_sil.bag import bag_metadata, BagError
+from ship_sil.launch import environment, node_parameters, write_params_file
+from ship_sil.scenario import scenario_from_dict
+import yaml
+
+FIELDS = {
+    TOPIC_COMMAND: ('wrench.force.x', 'wrench.torque.z'),
+    TOPIC_DIAGNOSTICS: ('x_e', 'y_e', 'psi_e', 'z_u', 'z_v', 'z_r', 'v4', 'tau_u', 'tau_r',
+                        'saturated'),
+}
+
+
+def _get(msg, path):
+    for part in path.split('.'):
+        msg = getattr(msg, part)
+    return float(msg)
+
+
+def apply_overrides(scenario: dict, settings) -> dict:
+    """Return scenario with each 'dotted.key=value' (value parsed as YAML) applied."""
+    out = yaml.safe_load(yaml.safe_dump(scenario))
+    for item in settings:
+        key, sep, value = item.partition('=')
+        if not sep:
+            raise ConfigError(f'--set {item}: expected key=value, e.g. gains.k=0.05')
+        d = out
+        *parents, leaf = key.split('.')
+        for p in parents:
+            if not isinstance(d.get(p), dict):
+                raise ConfigError(f'--set {item}: the scenario has no section {p!r}')
+            d = d[p]
+        if leaf not in d:
+            raise ConfigError(f'--set {item}: the scenario has no key {key!r}')
+        d[leaf] = yaml.safe_load(value)
+    return out
+
+
+def load_recording(bag: Path) -> dict:
+    """Return the recorded raw messages the re-simulation needs, keyed by stamp."""
+    from rosbags.highlevel import AnyReader
+    out = {}
+    with AnyReader([bag]) as reader:
+        topics = {c.topic for c in reader.connections}
+        names = {t: find_topic(topics, t) for t in (TOPIC_ODOM, TOPIC_REFERENCE, TOPIC_COMMAND)}
+        diag = [t for t in topics if t.endswith('/' + TOPIC_DIAGNOSTICS)]
+        names[TOPIC_DIAGNOSTICS] = diag[0] if diag else None
+        for key, topic in names.items():
+            out[key] = []
+            if topic is None:
+                continue
+            conns = [c for c in reader.connections if c.topic == topic]
+            for _, ns, raw in reader.messages(connections=conns):
+                out[key].append((ns, bytes(raw)))
+    return out
+
+
+class Driver(Node):
+    """Publishes the recording into the controller and collects its answers."""
+
+    def __init__(self, namespace: str):
+        super().__init__('resim_driver', namespace=namespace, start_parameter_services=False)
+        self.pub_odom = self.create_publisher(Odometry, TOPIC_ODOM, QOS_DATA)
+        self.pub_ref = self.create_publisher(ReferenceState, TOPIC_REFERENCE, QOS_DATA)
+        self.got = {TOPIC_COMMAND: {}, TOPIC_DIAGNOSTICS: {}}
+        self.create_subscription(WrenchStamped, TOPIC_COMMAND,
+                                 lambda m: self._got(TOPIC_COMMAND, m), QOS_DATA, raw=True)
+        self.create_subscription(ControllerDiagnostics, TOPIC_DIAGNOSTICS,
+                                 lambda m: self._got(TOPIC_DIAGNOSTICS, m), QOS_DATA, raw=True)
+
+    def _got(self, topic, raw):
+        sec, nsec = int.from_bytes(raw[4:8], 'little', signed=True), \
+            int.from_bytes(raw[8:12], 'little')
+        self.got[topic][sec * 1_000_000_000 + nsec] = bytes(raw)
+
+
+def compare(recorded: dict, got: dict) -> dict:
+    """Return {topic: {compared, identical, max_abs_diff: {field: value}}}."""
+    types = {TOPIC_COMMAND: WrenchStamped, TOPIC_DIAGNOSTICS: ControllerDiagnostics}
+    report = {}
+    for topic, fields in FIELDS.items():
+        rec = dict(recorded.get(topic, []))
+        if not rec:
+            continue
+        compared = identical = 0
+        diffs = dict.fromkeys(fields, 0.0)
+        missing = 0
+        for ns, raw in rec.items():
+            new = got[topic].get(ns)
+            if new is None:
+                missing += 1
+                continue
+            compared += 1
+            if new == raw:
+                identical += 1
+                continue
+            a, b = deserialize_message(raw, types[topic]), deserialize_message(new, types[topic])
+            for f in fields:
+                diffs[f] = max(diffs[f], abs(_get(a, f) - _get(b, f)))
+        report[topic] = {'compared': compared, 'identical': identical, 'missing': missing,
+                         'max_abs_diff': diffs}
+    return report
+
+
+def run(args) -> int:
+    """Re-simulate; return the exit code."""
+    bag = Path(args.bag)
+    try:
+        custom = bag_metadata(bag)
+        if 'scenario' not in custom:
+            raise BagError(f'{bag}: the bag does not store its scenario; it was not recorded '
+                           f'by run_sil.py')
+        scenario = scenario_from_dict(apply_overrides(yaml.safe_load(custom['scenario']),
+                                                      args.set))
+        recording = load_recording(bag)
+    except (BagError, ConfigError) as exc:
+        print(f'resim: {exc}', file=sys.stderr)
+        return 2
+    if not recording[TOPIC_ODOM]:
+        print(f'resim: {bag}: no odometry recorded', file=sys.stderr)
+        return 2
+    mode = custom.get('mode', 'lockstep')
+    params = node_parameters(scenario, False, mode == 'realtime')['controller']
+    params.update(command_subscribers=1, diagnostics_subscribers=1,
+                  duration=0.0 if mode == 'realtime' else scenario.duration)
+    env = environment()
+    namespace = find_topic(_topics(bag), TOPIC_ODOM).rsplit('/', 1)[0] or '/'
+    rclpy.init(domain_id=int(env['ROS_DOMAIN_ID']))
+    node = Driver(namespace)
+    executor = make_executor()
+    executor.add_node(node)
+    with tempfile.TemporaryDirectory(prefix='ship-resim-') as tmp:
+        pfile = Path(tmp) / 'controller.yaml'
+        write_params_file(pfile, params)
+        proc = subprocess.Popen([sys.executable, '-m', 'ship_controller.controller_node',
+                                 '--ros-args', '-r', f'__ns:={namespace}', '-r',
+                                 '__node:=controller', '--params-file', str(pfile)],
+                                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                text=True)
+        try:
+            _drive(node, executor, recording, proc, namespace)
+        except RuntimeError as exc:
+            print(f'resim: {exc}', file=sys.stderr)
+            return 1
+        finally:
+            proc.terminate()
+            proc.wait(30)
+            node.destroy_node()
+            rclpy.try_shutdown()
+    report = compare(recording, node.got)
+    same = all(r['identical'] == r['compared'] and not r['missing'] for r in report.values())
+    print(f'resim: {bag}: controller re-simulated over {len(recording[TOPIC_ODOM])} steps'
+          f'{" with " + ", ".join(args.set) if args.set else ""}: '
+          f'{"identical to the recording" if same else "DIFFERS from the recording"}')
+    for topic, r in report.items():
+        worst = ', '.join(f'{k} {v:.3g}' for k, v in r['max_abs_diff'].items() if v)
+        print(f'  {topic:<24} {r["identical"]}/{r["compared"]} identical'
+              f'{", " + str(r["missing"]) + " missing" if r["missing"] else ""}'
+              f'{"; max |diff|: " + worst if worst else ""}')
+    if args.json:
+        Path(args.json).write_text(json.dumps({'identical': same, 'topics': report},
+                                              indent=2) + '\n')
+    return 1 if (args.fail_on_difference and not same) else 0
+
+
+def _topics(bag: Path):
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    return [t['topic_metadata']['name'] for t in info['topics_with_message_count']]
+
+
+def _drive(node, executor, recording, proc, namespace):
+    deadline = time.monotonic() + 30.0
+    while node.pub_odom.get_subscription_count() < 1 or \
+            node.pub_ref.get_subscription_count() < 1 or \
+            node.count_publishers(f'{namespace.rstrip("/")}/{TOPIC_COMMAND}') < 1:
+        if proc.poll() is not None:
+            raise RuntimeError(f'the controller exited at start-up: {proc.stderr.read()[-500:]}')
+        if time.monotonic() > deadline:
+            raise RuntimeError('the controller did not come up within 30 s')
+        executor.spin_once(timeout_sec=0.01)
+    refs = recording[TOPIC_REFERENCE]
+    i = 0
+    for ns, raw in recording[TOPIC_ODOM]:
+        while i < len(refs) and refs[i][0] <= ns:
+            node.pub_ref.publish(refs[i][1])
+            i += 1
+        node.pub_odom.publish(raw)
+        deadline = time.monotonic() + 10.0
+        while ns not in node.got[TOPIC_COMMAND]:
+            executor.spin_once(timeout_sec=0.1)
+            if proc.poll() is not None:
+                raise RuntimeError(f'the controller exited: {proc.stderr.read()[-500:]}')
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'no command for the odometry stamped {ns * 1e-9:.3f} s')
+    # The last diagnostics may trail their command.
+    deadline = time.monotonic() + 5.0
+    while len(node.got[TOPIC_DIAGNOSTICS]) < len(recording[TOPIC_ODOM]) and \
+            time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+
+
+def main(argv=None) -> int:
+    """Parse the arguments and re-simulate."""
+    p = argparse.ArgumentParser(prog='resim_controller.py', description=__doc__.splitlines()[0])
+    p.add_argument('bag')
+    p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
+                   help='change a scenario value for the controller, e.g. gains.k=0.05')
+    p.add_argument('--json', help='also write the report to this file')
+    p.add_argument('--fail-on-difference', action='store_true',
+                   help='exit 1 when the commands differ from the recording')
+    return run(p.parse_args(sys.argv[1:] if argv is None else argv))
