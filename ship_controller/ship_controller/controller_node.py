@@ -8,8 +8,9 @@ stamped like the odometry they answer.
 Odometry k is paired with the reference of the same stamp, whichever arrives first; nothing
 depends on arrival order or on the wall clock. In ``realtime`` mode, odometry whose
 reference has not arrived yet uses the newest earlier reference and is counted as
-``reference_late``. Odometry with non-finite values is rejected (counted, logged throttled)
-and produces no command.
+``reference_late``. Odometry or references that are not finite or not physically possible
+(ship_plant.ros_interface.plausible_*) are rejected (counted, logged throttled) and produce
+no command; a command the law makes non-finite is replaced by zero thrust.
 """
 
 import sys
@@ -25,8 +26,10 @@ from ship_planner.ros_messages import reference_of
 from ship_plant.config import from_dict
 from ship_plant.model import ShipParams
 from ship_plant.plant import ActuatorLimits
-from ship_plant.ros_interface import (all_finite, declare_record, declare_simple,
-                                      finish_publishers, from_time, period_ns, QOS_DATA,
+from ship_plant.ros_interface import (declare_record, declare_simple,
+                                      finish_publishers, from_time, period_ns,
+                                      plausible_command, plausible_reference, plausible_state,
+                                      QOS_DATA,
                                       read_record, run_node, state_of, Timing, TOPIC_COMMAND,
                                       TOPIC_DIAGNOSTICS, TOPIC_ODOM, TOPIC_REFERENCE,
                                       wait_for_subscribers, wrench)
@@ -72,7 +75,8 @@ class ControllerNode(Node):
         self.t_odom = 0.0
         self.cmd_msg = WrenchStamped()
         self.diag_msg = ControllerDiagnostics()
-        self.counts = {'rejected_odom': 0, 'rejected_reference': 0, 'reference_late': 0}
+        self.counts = {'rejected_odom': 0, 'rejected_reference': 0, 'reference_late': 0,
+                       'unsafe_command': 0}
         self.done = False
         self.exit_code = 0
 
@@ -84,9 +88,10 @@ class ControllerNode(Node):
     def on_odom(self, msg: Odometry) -> None:
         self.t_odom = time.perf_counter()
         state = state_of(msg)
-        if not all_finite(state):
+        if not plausible_state(*state):
             self.counts['rejected_odom'] += 1
-            self.get_logger().error(f'rejected non-finite odometry {state}',
+            self.get_logger().error(f'rejected odometry {state}: not finite or not possible '
+                                    f'({self.counts["rejected_odom"]} so far)',
                                     throttle_duration_sec=1.0)
             return
         ns = from_time(msg.header.stamp)
@@ -102,9 +107,10 @@ class ControllerNode(Node):
 
     def on_reference(self, msg: ReferenceState) -> None:
         ref = reference_of(msg)
-        if not all_finite(ref):
+        if not plausible_reference(ref):
             self.counts['rejected_reference'] += 1
-            self.get_logger().error('rejected a non-finite reference',
+            self.get_logger().error(f'rejected a reference that is not finite or not possible '
+                                    f'({self.counts["rejected_reference"]} so far)',
                                     throttle_duration_sec=1.0)
             return
         ns = from_time(msg.header.stamp)
@@ -118,6 +124,11 @@ class ControllerNode(Node):
     def command(self, ns: int, state: tuple, ref) -> None:
         """Publish the command for stamp ns, and its diagnostics."""
         c = self.law.compute(*state, ref)
+        if not plausible_command(c.tau_u, c.tau_r):  # never send garbage to the actuators
+            self.counts['unsafe_command'] += 1
+            self.get_logger().error(f'the law gave ({c.tau_u}, {c.tau_r}); sent zero thrust',
+                                    throttle_duration_sec=1.0)
+            c = c._replace(tau_u=0.0, tau_r=0.0)
         k = ns // self.period_ns
         self.pub_cmd.publish(wrench(ns, c.tau_u, c.tau_r, self.cmd_msg))
         self.timing.add(time.perf_counter() - self.t_odom)

@@ -13,8 +13,8 @@ Modes (parameter ``mode``):
   A command that has not arrived by the end of its step is counted as late; when the newest
   command is older than ``command_timeout``, the plant applies zero thrust (safe state).
 
-A non-finite command is never integrated: it is counted, logged (throttled) and replaced by
-zero thrust.
+A command that is not finite or beyond MAX_EFFORT is never integrated: it is counted, logged
+(throttled) and replaced by zero thrust. Configured actuator limits clip every command.
 """
 
 import sys
@@ -28,8 +28,9 @@ from rosgraph_msgs.msg import Clock
 from ship_plant.config import from_dict
 from ship_plant.model import ShipParams
 from ship_plant.plant import ActuatorLimits, Disturbance, Plant, ShipState
-from ship_plant.ros_interface import (all_finite, command_of, declare_record, declare_simple,
-                                      finish_publishers, from_time, odometry, period_ns, QOS_DATA,
+from ship_plant.ros_interface import (command_of, declare_record, declare_simple,
+                                      finish_publishers, from_time, MAX_EFFORT, odometry,
+                                      period_ns, plausible_command, QOS_DATA,
                                       read_record, run_node, stamp_ns, Timing, to_time,
                                       TOPIC_CLOCK,
                                       TOPIC_COMMAND, TOPIC_ODOM, wait_for_subscribers)
@@ -96,12 +97,12 @@ class PlantNode(Node):
         self.pub_odom.publish(odometry(ns, *self.plant.state, msg=self.odom_msg))
 
     def _checked(self, tau_u: float, tau_r: float) -> tuple:
-        if all_finite((tau_u, tau_r)):
+        if plausible_command(tau_u, tau_r):
             return tau_u, tau_r
         self.counts['rejected'] += 1
-        self.get_logger().error(f'non-finite command ({tau_u}, {tau_r}) replaced by zero '
-                                f'thrust ({self.counts["rejected"]} so far)',
-                                throttle_duration_sec=1.0)
+        self.get_logger().error(f'rejected command ({tau_u}, {tau_r}): not finite or beyond '
+                                f'{MAX_EFFORT:g}; applied zero thrust '
+                                f'({self.counts["rejected"]} so far)', throttle_duration_sec=1.0)
         return 0.0, 0.0
 
     def advance(self, tau_u: float, tau_r: float) -> None:

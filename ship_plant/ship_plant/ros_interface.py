@@ -128,6 +128,31 @@ def all_finite(values) -> bool:
     return all(math.isfinite(v) for v in values)
 
 
+# Bounds beyond which an input is absurd for a surface ship and is refused like a NaN.
+MAX_POSITION = 1e7  # [m] from the odom origin
+MAX_SPEED = 100.0  # [m/s] surge or sway
+MAX_YAW_RATE = 100.0  # [rad/s]
+MAX_EFFORT = 1e9  # [N] or [N m]
+
+
+def plausible_state(x, y, psi, u, v, r) -> bool:
+    """Tell whether an odometry state is finite and physically possible."""
+    return (all_finite((x, y, psi, u, v, r)) and abs(x) <= MAX_POSITION
+            and abs(y) <= MAX_POSITION and abs(u) <= MAX_SPEED and abs(v) <= MAX_SPEED
+            and abs(r) <= MAX_YAW_RATE)
+
+
+def plausible_reference(ref) -> bool:
+    """Tell whether a reference sample (x, y, psi, u, v, r, accelerations, tau) is sane."""
+    return (all_finite(ref) and plausible_state(ref.x, ref.y, ref.psi, ref.u, ref.v, ref.r)
+            and abs(ref.tau_u) <= MAX_EFFORT and abs(ref.tau_r) <= MAX_EFFORT)
+
+
+def plausible_command(tau_u: float, tau_r: float) -> bool:
+    """Tell whether a command is finite and below MAX_EFFORT."""
+    return all_finite((tau_u, tau_r)) and abs(tau_u) <= MAX_EFFORT and abs(tau_r) <= MAX_EFFORT
+
+
 # ---- Parameters -------------------------------------------------------------------------
 
 def _descriptor(name: str, tp, spec) -> ParameterDescriptor:

@@ -12,6 +12,7 @@ from pathlib import Path
 import shutil
 import signal
 import sys
+import tempfile
 import time
 
 from ship_plant.config import ConfigError
@@ -51,6 +52,11 @@ def parse_args(argv):
                    help='measure odometry-to-command latency and (realtime) period jitter')
     p.add_argument('--profile', type=Path, metavar='DIR',
                    help='write a cProfile of the spin loop of each node to DIR/<node>.prof')
+    p.add_argument('--start-order', default='recorder,planner,controller,plant',
+                   metavar='N1,N2,...', help='order in which the nodes are started (testing '
+                   'aid: start-up must not depend on it)')
+    p.add_argument('--start-delay', type=float, default=0.0, metavar='S',
+                   help='wait S seconds between node starts (testing aid)')
     p.add_argument('--smoke', action='store_true',
                    help='only check that two processes talk over DDS, then exit')
     return p.parse_args(argv)
@@ -77,12 +83,24 @@ def resolve(args):
         bag = args.out.resolve()
     if bag.exists() and not args.overwrite:
         raise UsageError(f'--out: {bag} exists; choose another directory or add --overwrite')
-    parent = bag.parent
-    while not parent.exists():
-        parent = parent.parent
-    if not os.access(parent, os.W_OK):
-        raise UsageError(f'--out: cannot create {bag}: {parent} is not writable')
     return scenario, bag
+
+
+def create_bag_dir(bag: Path, overwrite: bool) -> None:
+    """Create the (empty) bag directory now, so that an unwritable path fails before the run."""
+    try:
+        if bag.exists() and overwrite:
+            shutil.rmtree(bag)
+        bag.mkdir(parents=True)
+        probe = bag / '.write-test'
+        probe.write_bytes(b'')
+        probe.unlink()
+    except OSError as exc:
+        raise UsageError(f'--out: cannot create {bag}: {exc.strerror or exc}') from None
+
+
+class Terminated(Exception):
+    """SIGTERM was received."""
 
 
 def _progress_line(progress: dict, duration: float, wall: float) -> str:
@@ -99,8 +117,15 @@ def run(args) -> int:
     """Run one scenario; return the exit code."""
     from ship_sil.launch import environment, node_parameters, RunFailed, SilRun
     from ship_sil.launch import software_revision
+
+    def on_term(signum, frame):
+        raise Terminated
+
+    signal.signal(signal.SIGTERM, on_term)
     try:
         scenario, bag = resolve(args)
+        if bag is not None:
+            create_bag_dir(bag, args.overwrite)
     except (ConfigError, UsageError) as exc:
         print(f'run_sil: {exc}', file=sys.stderr)
         return 2
@@ -110,8 +135,6 @@ def run(args) -> int:
         'command_line': ' '.join(['scripts/run_sil.py', *sys.argv[1:]]),
         'mode': 'realtime' if args.realtime else 'lockstep',
     }
-    if bag is not None and bag.exists():  # --overwrite
-        shutil.rmtree(bag)
     params = node_parameters(scenario, bag is not None, args.realtime, bag, custom,
                              args.report_timing)
     env = environment()
@@ -120,20 +143,15 @@ def run(args) -> int:
         args.profile.mkdir(parents=True, exist_ok=True)
         env['SHIP_SIL_PROFILE'] = str(args.profile.resolve())
     run_name = bag.name if bag else f'norecord_{os.getpid()}'
-    sil = SilRun(params, env, args.namespace, ROOT / 'log' / 'runs' / run_name, args.log_level)
+    sil = SilRun(params, env, args.namespace, ROOT / 'log' / 'runs' / run_name, args.log_level,
+                 start_order=args.start_order, start_delay=args.start_delay)
     tty = sys.stdout.isatty()
     print(f'run_sil: scenario {scenario.name}, {scenario.duration:g} s at '
           f'{scenario.control_rate:g} Hz, {custom["mode"]}, {args.executor} executor, ROS domain '
           f'{env["ROS_DOMAIN_ID"]}'
           f', namespace {args.namespace}; bag: {bag or "none (--no-record)"}', flush=True)
     t0 = time.monotonic()
-    interrupted = None
-
-    def on_term(signum, frame):
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, on_term)
-    code = 0
+    code, wall = 0, 0.0
     try:
         sil.start()
         t_start = time.monotonic()
@@ -155,25 +173,24 @@ def run(args) -> int:
                 print(_progress_line(sil.progress, scenario.duration, now - t_start), flush=True)
         wall = time.monotonic() - t_start
     except RunFailed as exc:
-        print(f'\nrun_sil: {exc}', file=sys.stderr)
+        print(f'\nrun_sil: {exc}; stopping the other nodes', file=sys.stderr, flush=True)
         code = 1
     except KeyboardInterrupt:
-        interrupted = signal.SIGINT
         code = 130
+    except Terminated:
+        code = 143
     finally:
-        try:
-            sil.stop()
-        except KeyboardInterrupt:  # a second Ctrl-C: stop harder
-            sil.stop(timeout=5.0)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # let the shut-down finish
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        sil.stop()
     if tty:
         sys.stdout.write('\n')
-    if interrupted:
-        print(f'run_sil: interrupted; stopped every node; bag: {bag}', file=sys.stderr)
-        return code
+    if bag is not None:
+        finish_bag(bag, sil, code)
     if code:
-        if bag is not None:
-            print(f'run_sil: the bag holds everything recorded until the fault: {bag}',
-                  file=sys.stderr)
+        if code in (130, 143):
+            print(f'run_sil: {"interrupted" if code == 130 else "terminated"}; every node '
+                  f'stopped{"; bag: " + str(bag) if bag else ""}', file=sys.stderr)
         return code
     t_end = time.monotonic()
     final = sil.final or {}
@@ -184,6 +201,32 @@ def run(args) -> int:
                   'shut_down': t_end - final['last_message'], 'total': t_end - t0}
     summary(scenario, bag, final.get('final'), phases, sil.reports())
     return 0
+
+
+def finish_bag(bag: Path, sil, code: int) -> None:
+    """Leave a valid bag, or none: recover a bag whose recorder died, drop an empty one."""
+    from ship_sil.bag import BagError, recover
+    if (bag / 'metadata.yaml').exists():
+        if code:
+            print(f'run_sil: the bag holds everything recorded until the stop: {bag}',
+                  file=sys.stderr)
+        return
+    if not any(bag.glob('*.mcap')):
+        shutil.rmtree(bag, ignore_errors=True)  # nothing was recorded: no bag at all
+        return
+    work = Path(tempfile.mkdtemp(prefix='.recovering-', dir=bag.parent))
+    try:
+        report = recover(bag, work / bag.name)  # same name, so the .mcap is named alike
+        shutil.rmtree(bag)
+        (work / bag.name).rename(bag)
+        print(f'run_sil: the recorder died; recovered {sum(report["recovered"].values())} '
+              f'messages into a valid bag: {bag}', file=sys.stderr)
+    except BagError as exc:
+        print(f'run_sil: the recorder died and its bag could not be recovered ({exc}); '
+              f'removed {bag}', file=sys.stderr)
+        shutil.rmtree(bag, ignore_errors=True)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
 
 
 def summary(scenario, bag, counts, phases, reports) -> None:

@@ -107,7 +107,8 @@ class SilRun:
     """The processes of one run."""
 
     def __init__(self, params: dict, env: dict, namespace: str, log_dir: Path,
-                 log_level: str = 'info'):
+                 log_level: str = 'info', start_order: str = 'recorder,planner,controller,plant',
+                 start_delay: float = 0.0):
         self.params = params
         self.env = env
         self.namespace = namespace
@@ -117,6 +118,11 @@ class SilRun:
         self.logs = {}
         self.progress = {}
         self.final = None
+        order = [n.strip() for n in start_order.split(',') if n.strip()]
+        if sorted(order) != sorted(MODULES):
+            raise ValueError(f'start order must name each of {", ".join(MODULES)} once')
+        self.order = [n for n in order if n in params]
+        self.start_delay = start_delay
         self._tmp = tempfile.TemporaryDirectory(prefix='ship-sil-params-')
 
     def _start(self, name: str, stdout=None) -> subprocess.Popen:
@@ -144,9 +150,18 @@ class SilRun:
                 self.progress = data
 
     def start(self, timeout: float = 30.0) -> None:
-        """Start the recorder (and wait for it), then the loop's nodes."""
+        """Start the nodes in the configured order; wait for the recorder to be ready.
+
+        The order does not matter for what is recorded: every publisher waits until it has
+        matched every subscriber of the run before its first sample.
+        """
         self.log_dir.mkdir(parents=True, exist_ok=True)
-        if 'recorder' in self.params:
+        for i, name in enumerate(self.order):
+            if i and self.start_delay:
+                time.sleep(self.start_delay)
+            if name != 'recorder':
+                self._start(name)
+                continue
             rec = self._start('recorder', stdout=subprocess.PIPE)
             threading.Thread(target=self._read_recorder, args=(rec,), daemon=True).start()
             deadline = time.monotonic() + timeout
@@ -157,20 +172,21 @@ class SilRun:
                 if time.monotonic() > deadline:
                     raise RunFailed(f'recorder did not start within {timeout:g} s')
                 time.sleep(0.01)
-        for name in ('planner', 'controller', 'plant'):
-            if name in self.params:
-                self._start(name)
 
     def loop_nodes(self) -> list:
         """Return the names of the nodes that run the loop (all but the recorder)."""
         return [n for n in self.procs if n != 'recorder']
 
     def poll(self):
-        """Return None while running, True when the loop finished, or raise RunFailed."""
-        for name in self.loop_nodes():
-            rc = self.procs[name].poll()
-            if rc not in (None, 0):
-                raise RunFailed(f'{name} exited with {describe_exit(rc)} '
+        """Return None while running, True when the loop finished, or raise RunFailed.
+
+        A loop node that exits with an error, or a recorder that exits at all before it is
+        told to, fails the run.
+        """
+        for name, proc in self.procs.items():
+            rc = proc.poll()
+            if rc not in (None, 0) or (name == 'recorder' and rc is not None):
+                raise RunFailed(f'{name} (pid {proc.pid}) exited with {describe_exit(rc)} '
                                 f'({self.tail(name)})')
         if all(self.procs[n].poll() == 0 for n in self.loop_nodes()):
             return True

@@ -1,0 +1,357 @@
+"""Faults survived, bad input refused, nothing lost: real processes over real DDS."""
+
+import math
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+from conftest import ROOT
+import pytest
+from sil_helpers import read_mcap, run_sil
+
+pytestmark = pytest.mark.ros
+
+
+class SilProcess:
+    """run_sil.py in the background, with its stderr lines time-stamped as they come."""
+
+    def __init__(self, *args, env=None):
+        self.proc = subprocess.Popen([sys.executable, 'scripts/run_sil.py', *map(str, args)],
+                                     cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                     text=True, env=env)
+        self.lines = []
+        self.out = []
+        threading.Thread(target=self._read, args=(self.proc.stderr, self.lines),
+                         daemon=True).start()
+        threading.Thread(target=self._read, args=(self.proc.stdout, self.out),
+                         daemon=True).start()
+
+    @staticmethod
+    def _read(stream, sink):
+        for line in stream:
+            sink.append((time.monotonic(), line))
+
+    def children(self) -> dict:
+        """Return {module name: pid} of the node processes started by run_sil."""
+        out = {}
+        for stat in Path('/proc').glob('[0-9]*/stat'):
+            try:
+                fields = stat.read_text().rsplit(')', 1)[1].split()
+                if int(fields[1]) != self.proc.pid:
+                    continue
+                cmd = (stat.parent / 'cmdline').read_bytes().split(b'\0')
+            except (OSError, IndexError, ValueError):
+                continue
+            for part in cmd:
+                if part.startswith(b'ship_') and b'.' in part:
+                    out[part.decode().split('.')[-1]] = int(stat.parent.name)
+        return out
+
+    def wait_for_children(self, n=4, timeout=30.0) -> dict:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            kids = self.children()
+            if len(kids) >= n:
+                return kids
+            time.sleep(0.05)
+        raise AssertionError(f'run_sil started only {self.children()}')
+
+    def wait(self, timeout=120.0) -> int:
+        return self.proc.wait(timeout)
+
+    def stderr(self) -> str:
+        return ''.join(line for _, line in self.lines)
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != 'Z'
+
+
+def wait_for_recording(bag: Path, size: int = 20_000, timeout: float = 120.0) -> None:
+    """Wait until the bag's MCAP file has grown past size bytes (the run is stepping)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        files = list(bag.glob('*.mcap'))
+        if files and files[0].stat().st_size > size:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f'{bag} did not grow past {size} bytes')
+
+
+def assert_valid_bag(bag: Path):
+    from rosbags.highlevel import AnyReader
+    assert (bag / 'metadata.yaml').exists(), list(bag.iterdir())
+    with AnyReader([bag]) as reader:
+        assert reader.message_count > 0
+        return reader.message_count
+
+
+@pytest.mark.parametrize('victim', ['plant_node', 'planner_node', 'controller_node'])
+def test_a_node_killed_mid_run(tmp_path, victim):
+    bag = tmp_path / 'bag'
+    run = SilProcess('--out', bag)
+    kids = run.wait_for_children()
+    wait_for_recording(bag)  # let it step for a while
+    os.kill(kids[victim], signal.SIGKILL)
+    t_kill = time.monotonic()
+    assert run.wait() == 1
+    name = victim.replace('_node', '')
+    hits = [t for t, line in run.lines if f'{name} (pid {kids[victim]}) exited with signal '
+            f'SIGKILL' in line]
+    assert hits and hits[0] - t_kill < 1.0, run.stderr()
+    assert 'Traceback' not in run.stderr()
+    assert_valid_bag(bag)
+    assert not [m for m, pid in kids.items() if alive(pid)]
+
+
+@pytest.mark.parametrize('sig, code', [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_interrupt_and_terminate(tmp_path, sig, code):
+    bag = tmp_path / 'bag'
+    run = SilProcess('--out', bag)
+    kids = run.wait_for_children()
+    wait_for_recording(bag)
+    run.proc.send_signal(sig)
+    assert run.wait() == code
+    assert 'Traceback' not in run.stderr(), run.stderr()
+    assert assert_valid_bag(bag) > 0
+    assert not [m for m, pid in kids.items() if alive(pid)]
+
+
+def test_recorder_killed_loses_at_most_one_second(tmp_path):
+    import rclpy
+    from nav_msgs.msg import Odometry
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from ship_plant.ros_interface import QOS_DATA
+    from ship_sil.isolation import claim_domain, release_domain
+    domain = claim_domain()
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    seen = []  # (wall time, stamp ns) of odometry as an independent probe received it
+    try:
+        probe = Node('probe', context=ctx)
+        probe.create_subscription(Odometry, '/ship/odom', lambda m: seen.append(
+            (time.monotonic(), m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)), QOS_DATA)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(probe)
+        bag = tmp_path / 'bag'
+        run = SilProcess('--out', bag, env=dict(os.environ, ROS_DOMAIN_ID=str(domain)))
+        kids = run.wait_for_children()
+        # The probe joins the run late (it is not part of the start-up gate): kill the
+        # recorder once the probe has watched at least 300 steps over at least 2 s.
+        deadline = time.monotonic() + 120.0
+        while (len(seen) < 300 or time.monotonic() - seen[0][0] < 2.0) and \
+                time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.01)
+        os.kill(kids['recorder'], signal.SIGKILL)
+        t_kill = time.monotonic()
+        while run.proc.poll() is None:
+            ex.spin_once(timeout_sec=0.01)
+        assert run.wait() == 1
+    finally:
+        rclpy.shutdown(context=ctx)
+        release_domain(domain)
+    assert 'recovered' in run.stderr(), run.stderr()
+    recorded = {ts for ts, _, _ in read_mcap(bag)['/ship/odom']}
+    before = [ns for t, ns in seen if t < t_kill - 1.0]
+    assert len(before) > 100, (len(seen), seen[:3], seen[-3:], t_kill, run.stderr())
+    assert set(before) <= recorded
+    assert not [m for m, pid in kids.items() if alive(pid)]
+
+
+def _node(module, params, domain, tmp_path):
+    from ship_sil.launch import write_params_file
+    pfile = tmp_path / f'{module}.yaml'
+    write_params_file(pfile, params)
+    log = open(tmp_path / f'{module}.log', 'w')
+    proc = subprocess.Popen([sys.executable, '-m', module, '--ros-args', '-r', '__ns:=/ship',
+                             '--params-file', str(pfile)],
+                            env=dict(os.environ, ROS_DOMAIN_ID=str(domain)), stdout=log,
+                            stderr=subprocess.STDOUT)
+    return proc, tmp_path / f'{module}.log'
+
+
+def _probe(domain):
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = Node('probe', namespace='/ship', context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    return ctx, node, ex
+
+
+def _spin_until(ex, cond, timeout=20.0):
+    deadline = time.monotonic() + timeout
+    while not cond() and time.monotonic() < deadline:
+        ex.spin_once(timeout_sec=0.02)
+    return cond()
+
+
+def test_controller_refuses_garbage_and_never_publishes_it(tmp_path):
+    import rclpy
+    from geometry_msgs.msg import WrenchStamped
+    from nav_msgs.msg import Odometry
+    from ship_interfaces.msg import ReferenceState
+    from ship_planner.planner import Planner
+    from ship_planner.ros_messages import reference_msg
+    from ship_plant.ros_interface import odometry, QOS_DATA
+    from ship_sil.isolation import claim_domain, release_domain
+    from ship_sil.launch import node_parameters
+    from ship_sil.scenario import BUILTIN
+    sc = BUILTIN['paper']
+    params = node_parameters(sc, False, False)['controller']
+    params.update(duration=0.0, command_subscribers=1)
+    domain = claim_domain()
+    proc, log = _node('ship_controller.controller_node', params, domain, tmp_path)
+    ctx, node, ex = _probe(domain)
+    try:
+        cmds = {}
+        node.create_subscription(WrenchStamped, 'cmd_wrench', lambda m: cmds.__setitem__(
+            m.header.stamp.sec * 10**9 + m.header.stamp.nanosec,
+            (m.wrench.force.x, m.wrench.torque.z)), QOS_DATA)
+        pub_o = node.create_publisher(Odometry, 'odom', QOS_DATA)
+        pub_r = node.create_publisher(ReferenceState, 'reference', QOS_DATA)
+        assert _spin_until(ex, lambda: pub_o.get_subscription_count() and
+                           pub_r.get_subscription_count() and
+                           node.count_publishers('/ship/cmd_wrench'))
+        planner = Planner(sc.model, sc.path, sc.period, init=sc.reference_initial)
+        nan = float('nan')
+        states = [(0.12, 2.5, 0.0, 0.0, 0.0, 0.0), (nan, 2.5, 0.0, 0.0, 0.0, 0.0),
+                  (1e12, 2.5, 0.0, 0.0, 0.0, 0.0), (0.1, 2.5, 0.0, 0.3, 0.0, 0.0),
+                  (0.1, 2.5, 0.0, float('inf'), 0.0, 0.0), (0.1, 2.4, 0.1, 0.2, 0.0, 0.1)]
+        for k, state in enumerate(states):
+            ns = k * 20_000_000
+            ref = planner.reference()
+            if k == 3:
+                ref = ref._replace(tau_u=nan)  # a reference with garbage in it
+            pub_r.publish(reference_msg(ref, k, ns))
+            pub_o.publish(odometry(ns, *state))
+            planner.advance()
+        assert _spin_until(ex, lambda: 5 * 20_000_000 in cmds)
+        for _ in range(20):
+            ex.spin_once(timeout_sec=0.02)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(30)
+        rclpy.shutdown(context=ctx)
+        release_domain(domain)
+    # Steps 1, 2, 4 have impossible odometry, step 3 an impossible reference: no command.
+    assert sorted(cmds) == [0, 5 * 20_000_000]
+    assert all(math.isfinite(v) for c in cmds.values() for v in c)
+    text = log.read_text()
+    assert 'rejected odometry' in text and 'rejected a reference' in text
+
+
+def test_plant_never_integrates_garbage_and_enforces_limits(tmp_path):
+    import rclpy
+    from geometry_msgs.msg import WrenchStamped
+    from nav_msgs.msg import Odometry
+    from ship_plant.plant import ActuatorLimits, Plant
+    from ship_plant.ros_interface import QOS_DATA, state_of, wrench
+    from ship_sil.isolation import claim_domain, release_domain
+    from ship_sil.launch import node_parameters
+    from ship_sil.scenario import BUILTIN
+    sc = BUILTIN['paper'].with_(limits=ActuatorLimits(tau_u_max=50.0, tau_r_max=5.0),
+                                duration=1.0)
+    params = node_parameters(sc, False, False)['plant']
+    params.update(odom_subscribers=1, clock_subscribers=0)
+    domain = claim_domain()
+    proc, log = _node('ship_plant.plant_node', params, domain, tmp_path)
+    ctx, node, ex = _probe(domain)
+    odom = {}
+    try:
+        node.create_subscription(Odometry, 'odom', lambda m: odom.__setitem__(
+            m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, state_of(m)), QOS_DATA)
+        pub = node.create_publisher(WrenchStamped, 'cmd_wrench', QOS_DATA)
+        assert _spin_until(ex, lambda: 0 in odom and pub.get_subscription_count())
+        commands = [(float('nan'), 1.0), (1e12, 0.0), (1000.0, -1000.0), (20.0, 1.0)]
+        for k, (tau_u, tau_r) in enumerate(commands):
+            pub.publish(wrench(k * 20_000_000, tau_u, tau_r))
+            assert _spin_until(ex, lambda: (k + 1) * 20_000_000 in odom)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(30)
+        rclpy.shutdown(context=ctx)
+        release_domain(domain)
+    # What the plant must have applied: zero for the garbage, clipped to the limits.
+    expected = Plant(sc.model, sc.initial_state, sc.period, sc.plant_substeps, sc.disturbance,
+                     sc.limits)
+    for tau in ((0.0, 0.0), (0.0, 0.0), (1000.0, -1000.0), (20.0, 1.0)):
+        expected.step(*tau)
+    got = odom[4 * 20_000_000]
+    assert all(math.isfinite(v) for v in got)
+    assert got[:2] == pytest.approx(expected.state[:2], abs=1e-12)
+    assert log.read_text().count('rejected command') >= 1
+
+
+def test_limits_are_reported_by_the_controller(tmp_path):
+    f = tmp_path / 'limited.yaml'
+    f.write_text('base: paper\nlimits: {tau_u_max: 50.0, tau_r_max: 20.0}\n')
+    run_sil('--scenario', f, '--duration', 10, '--out', tmp_path / 'bag')
+    msgs = read_mcap(tmp_path / 'bag')
+    assert max(abs(m.wrench.force.x) for _, m, _ in msgs['/ship/cmd_wrench']) <= 50.0
+    assert max(abs(m.wrench.torque.z) for _, m, _ in msgs['/ship/cmd_wrench']) <= 20.0
+    sat = [m.saturated for _, m, _ in msgs['/ship/controller/diagnostics']]
+    assert any(sat) and not all(sat)
+
+
+def test_bad_scenarios_and_outputs(tmp_path):
+    unknown = tmp_path / 'unknown.yaml'
+    unknown.write_text('base: paper\ngains: {kk: 1}\n')
+    ranged = tmp_path / 'ranged.yaml'
+    ranged.write_text('base: paper\nmodel: {m33: -80}\n')
+    typed = tmp_path / 'typed.yaml'
+    typed.write_text('base: paper\nduration: long\n')
+    cases = [
+        (['--scenario', unknown], 'unknown.yaml: gains.kk: unknown key; allowed keys here: c,'),
+        (['--scenario', ranged], 'ranged.yaml: model.m33: must be > 0 kg m^2, got -80.0'),
+        (['--scenario', typed], 'typed.yaml: duration: expected a number in s (> 0 and '
+                                "<= 1e+06), got 'long'"),
+        (['--scenario', tmp_path / 'missing.yaml'], 'cannot read the scenario file'),
+        (['--out', '/proc/ship-sil-test/bag'], '--out: cannot create /proc/ship-sil-test/bag'),
+        (['--out', '/dev/null/bag'], '--out: cannot create /dev/null/bag'),
+    ]
+    for args, message in cases:
+        proc = run_sil(*args, check=False, timeout=60)
+        assert proc.returncode == 2, (args, proc.stderr)
+        assert proc.stderr.count('\n') == 1 and message in proc.stderr, (args, proc.stderr)
+        assert 'Traceback' not in proc.stderr
+    assert not list(tmp_path.glob('*/metadata.yaml'))
+
+
+@pytest.fixture(scope='module')
+def alone(tmp_path_factory):
+    bag = tmp_path_factory.mktemp('alone') / 'bag'
+    run_sil('--scenario', 'paper_drag', '--duration', 20, '--out', bag)
+    return _payloads(bag)
+
+
+def _payloads(bag):
+    return {t: sorted((ts, raw) for ts, _, raw in m) for t, m in read_mcap(bag).items()}
+
+
+def test_two_simultaneous_runs_do_not_hear_each_other(alone, tmp_path):
+    runs = [SilProcess('--scenario', 'paper_drag', '--duration', 20, '--out', tmp_path / str(i))
+            for i in range(2)]
+    assert [r.wait() for r in runs] == [0, 0], [r.stderr() for r in runs]
+    for i in range(2):
+        assert _payloads(tmp_path / str(i)) == alone
+
+
+@pytest.mark.parametrize('order', ['plant,controller,planner,recorder',
+                                   'controller,recorder,plant,planner'])
+def test_start_order_and_late_nodes_cost_nothing(alone, tmp_path, order):
+    run_sil('--scenario', 'paper_drag', '--duration', 20, '--start-order', order,
+            '--start-delay', 0.7, '--out', tmp_path / 'bag')
+    assert _payloads(tmp_path / 'bag') == alone
