@@ -18,16 +18,7 @@ import time
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _env  # noqa: E402
-
-
-def _cpu() -> str:
-    try:
-        for line in Path('/proc/cpuinfo').read_text().splitlines():
-            if line.startswith('model name'):
-                return line.split(':', 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or 'unknown'
+from bench import cpu_model  # noqa: E402
 
 
 def main() -> int:
@@ -89,7 +80,7 @@ def main() -> int:
         'plant_substeps': scenario.plant_substeps,
         'planner_substeps': scenario.planner_substeps,
         'steps_per_run': n,
-        'cpu': _cpu(),
+        'cpu': cpu_model(),
         'cores': os.cpu_count(),
         'python': platform.python_version(),
     }
