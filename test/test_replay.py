@@ -130,6 +130,18 @@ def test_play_bag_republishes_in_order_with_clock_at_rate(short_bag):
     assert np.all(np.diff(sim) > 0)
 
 
+def test_play_bag_stops_cleanly_on_ctrl_c(short_bag):
+    import signal
+    player = subprocess.Popen([sys.executable, 'scripts/play_bag.py', str(short_bag), '--loop',
+                               '--rate', '5'], cwd=ROOT, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True)
+    time.sleep(4.0)
+    player.send_signal(signal.SIGINT)
+    out, err = player.communicate(timeout=30)
+    assert player.returncode == 130, err
+    assert 'Traceback' not in err and 'play_bag: stopped after' in err
+
+
 def test_resim_unchanged_and_changed_controller(short_bag, tmp_path):
     same = script('resim_controller.py', short_bag, '--json', tmp_path / 'same.json',
                   '--fail-on-difference')

@@ -9,12 +9,14 @@ paces playback here: that is what a player is for.
 
 import argparse
 from pathlib import Path
+import signal
 import sys
 import time
 
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from ship_plant.ros_interface import QOS_DATA, to_time, TOPIC_CLOCK
 from ship_sil.recorder import message_class
@@ -103,7 +105,9 @@ def play(args) -> int:
                   f'{", ".join(sorted(c.topic for c in reader.connections))})', file=sys.stderr)
             return 2
         conns = [c for c in conns if c.topic in args.topics]
-    rclpy.init()
+    # Ctrl-C must stop the loop below, not invalidate the context under a publish call.
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     node = Player(conns, qos)
     sent = 0
     try:
