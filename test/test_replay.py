@@ -184,6 +184,26 @@ def test_truncated_bag_is_recovered_and_analysed(short_bag, tmp_path):
     assert 0 < m['steps'] < 500
 
 
+def test_recover_survives_a_cut_anywhere(short_bag, tmp_path):
+    from ship_sil.bag import BagError, recover
+    data = next(short_bag.glob('*.mcap')).read_bytes()
+    recovered = []
+    for i, cut in enumerate(range(8, len(data), max(1, len(data) // 97))):
+        src = tmp_path / f'cut{i}'
+        src.mkdir()
+        (src / f'cut{i}_0.mcap').write_bytes(data[:cut])
+        try:
+            report = recover(src, tmp_path / f'out{i}')
+        except BagError as exc:  # nothing complete before the cut
+            assert 'not one complete message' in str(exc)
+            continue
+        recovered.append(sum(report['recovered'].values()))
+        assert (tmp_path / f'out{i}' / 'metadata.yaml').exists()
+    # More of the file never gives fewer messages; a cut in the summary loses none.
+    assert recovered and recovered == sorted(recovered) and recovered[-1] <= 2500
+    assert recovered[0] < 2500
+
+
 def test_unreadable_inputs_give_one_clear_error(short_bag, tmp_path):
     (tmp_path / 'notabag').mkdir()
     proc = script('analyze_bag.py', tmp_path / 'notabag')

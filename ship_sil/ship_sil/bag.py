@@ -17,6 +17,7 @@ Only pure-Python libraries are used (mcap, rosbags), so bags are read without RO
 
 from functools import lru_cache
 from pathlib import Path
+import struct
 
 from mcap.writer import CompressionType, Writer
 import yaml
@@ -229,7 +230,8 @@ def recover(src: Path, dst: Path) -> dict:
                     writer.write(cid, rec.data, rec.log_time, rec.publish_time,
                                  seq.setdefault(cid, 0))
                     seq[cid] += 1
-        except (McapError, EOFError, ValueError, KeyError, OSError) as exc:
+        except (McapError, EOFError, ValueError, KeyError, OSError, struct.error) as exc:
+            # Whatever the cut looks like (mid-header, mid-chunk, bad CRC), the data ends here.
             truncated, error = True, f'{type(exc).__name__}: {exc}'
     if writer is None:
         raise BagError(f'{files[0]}: not one complete message could be read ({error})')
