@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-from ship_plant.frames import measured_yaw, quaternion_from_yaw, wrap_angle, yaw_from_quaternion
+from ship_plant.frames import (measured_yaw, ned_to_enu_pose, quaternion_from_yaw, wrap_angle,
+                               yaw_from_quaternion)
 from ship_plant.model import accelerations, inverse_dynamics, ShipParams
 from ship_plant.plant import (ActuatorLimits, Current, Disturbance, make_derivative, Plant,
                               ShipState)
@@ -44,6 +45,13 @@ def test_quaternion_round_trip_and_wrap(yaw):
     assert math.isclose(sum(c * c for c in q), 1.0, rel_tol=1e-15)
     assert abs(wrap_angle(yaw_from_quaternion(*q) - yaw)) < 1e-12
     assert -math.pi < measured_yaw(yaw) <= math.pi
+
+
+def test_ned_to_enu_pose():
+    # 10 m north, 5 m east, heading east (90 deg clockwise from north) -> yaw 0 in ENU.
+    x, y, yaw = ned_to_enu_pose(10.0, 5.0, math.pi / 2)
+    assert (x, y) == (5.0, 10.0) and abs(yaw) < 1e-15
+    assert math.isclose(ned_to_enu_pose(0.0, 0.0, 0.0)[2], math.pi / 2)
 
 
 def test_wrap_angle_interval():

@@ -13,7 +13,7 @@ metadata is used to
 Only the standard library is used.
 """
 
-from dataclasses import dataclass, field, fields, is_dataclass, MISSING
+from dataclasses import dataclass, field, fields, is_dataclass
 import math
 import operator
 import typing
@@ -159,15 +159,4 @@ def to_dict(record) -> dict:
             out[f.name] = to_dict(value)
         else:
             out[f.name] = value
-    return out
-
-
-def defaults(cls) -> dict:
-    """Return the default value of every field of cls (for documentation and tests)."""
-    out = {}
-    for f in fields(cls):
-        if f.default is not MISSING:
-            out[f.name] = f.default
-        elif f.default_factory is not MISSING:
-            out[f.name] = f.default_factory()
     return out

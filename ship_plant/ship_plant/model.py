@@ -25,7 +25,6 @@ Deviations from the printed paper (checked: expanding C(nu) nu of (3) gives exac
 """
 
 from dataclasses import dataclass
-import math
 
 from ship_plant.config import param, validate
 
@@ -78,7 +77,6 @@ def inverse_dynamics(p: ShipParams, u: float, v: float, r: float,
             p.m33 * r_dot - (p.m11 - p.m22) * u * v + p.d33 * r)
 
 
-def kinematics(psi: float, u: float, v: float) -> tuple:
-    """Return (x_dot, y_dot) = R(psi) (u, v): body velocity rotated into the odom frame."""
-    c, s = math.cos(psi), math.sin(psi)
-    return u * c - v * s, u * s + v * c
+def kinematics(cos_psi: float, sin_psi: float, u: float, v: float) -> tuple:
+    """Return (x_dot, y_dot) = R(psi) (u, v) of eq. (4), given cos(psi) and sin(psi)."""
+    return u * cos_psi - v * sin_psi, u * sin_psi + v * cos_psi

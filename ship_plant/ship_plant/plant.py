@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import math
 
 from ship_plant.config import param, validate
-from ship_plant.model import accelerations, ShipParams
+from ship_plant.model import accelerations, kinematics, ShipParams
 
 
 @dataclass(frozen=True)
@@ -115,7 +115,7 @@ def make_derivative(params: ShipParams, disturbance: Disturbance):
         if cur is not None:
             a_u += r * vc + c * ax + sn * ay
             a_v += -r * uc - sn * ax + c * ay
-        return (u * c - v * sn, u * sn + v * c, r, a_u, a_v, a_r)
+        return (*kinematics(c, sn, u, v), r, a_u, a_v, a_r)
 
     return f
 
