@@ -101,6 +101,14 @@ def test_two_runs_give_identical_payloads(tmp_path):
     assert payloads[0] == payloads[1]
 
 
+def test_the_full_paper_run_repeats_bit_for_bit(paper_bag, paper_msgs, tmp_path):
+    run_sil('--out', tmp_path / 'again')
+    again = read_mcap(tmp_path / 'again')
+    for topic in TOPICS:
+        assert sorted((ts, raw) for ts, _, raw in again[topic]) == \
+            sorted((ts, raw) for ts, _, raw in paper_msgs[topic]), topic
+
+
 def test_realtime_mode_paces_to_the_wall_clock(tmp_path):
     proc = run_sil('--duration', 4, '--realtime', '--out', tmp_path / 'rt')
     m = re.search(r'stepping took ([0-9.]+) s \(([0-9.]+)x real time', proc.stdout)
