@@ -42,7 +42,8 @@ MARKER = VENV / 'ship-env.json'
 STAMP = OVERLAY / 'ship-interfaces.stamp'
 INTERFACES = ROOT / 'ship_interfaces'
 # Pure-Python ament packages, used from the source tree (like `colcon build --symlink-install`).
-PYTHON_PACKAGES = ('ship_plant', 'ship_planner', 'ship_controller', 'ship_sil')
+PYTHON_PACKAGES = ('ship_plant', 'ship_planner', 'ship_controller', 'ship_sil',
+                   'ship_vessel_driver')
 SUPPORTED_PYTHON = ((3, 10), (3, 13))  # the ROS 2 Jazzy wheels exist for CPython 3.10-3.13
 ENV_FLAG = 'SHIP_SIL_ENV'  # set to the kind of environment once a process runs inside one
 # Bump when the layout of the environment changes so that old ones are rebuilt.

@@ -5,7 +5,8 @@ import sys
 
 from conftest import ROOT
 
-SOURCES = ['scripts', 'test', 'ship_plant', 'ship_planner', 'ship_controller', 'ship_sil']
+SOURCES = ['scripts', 'test', 'ship_plant', 'ship_planner', 'ship_controller', 'ship_sil',
+           'ship_vessel_driver']
 
 
 def test_flake8_with_ament_settings():

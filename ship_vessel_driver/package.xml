@@ -1,0 +1,17 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>ship_vessel_driver</name>
+  <version>0.1.0</version>
+  <description>Vessel drivers behind the vessel interface: an NMEA 0183 protocol core (parser, command sentences, local frame).</description>
+  <maintainer email="ship-sil@example.com">Ship SIL maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>ship_plant</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

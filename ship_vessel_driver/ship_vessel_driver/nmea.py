@@ -1,0 +1,321 @@
+"""NMEA 0183 for a vessel driver: parsing navigation sentences, writing command sentences.
+
+Pure Python, no ROS. A :class:`SentenceParser` takes raw lines (as UDP datagrams bring them),
+verifies the checksum, parses the sentences a vessel driver needs and counts everything it
+refuses; nothing it is fed raises.
+
+Parsed (any two-letter talker, e.g. GP, GN, HE, II):
+
+* ``GGA`` position fix: UTC time, latitude, longitude, fix quality (0 = no fix: a dropout);
+* ``RMC`` recommended minimum: UTC time, status (V = void: a dropout), position, speed over
+  ground [kn], course over ground [deg true];
+* ``HDT`` true heading [deg];
+* ``VTG`` course over ground [deg true] and speed over ground [kn];
+* ``ROT`` rate of turn [deg/min], negative to port, with a validity flag.
+
+Commands go to the vessel in a proprietary sentence (``P`` + manufacturer code ``SHP``, as
+NMEA 0183 reserves for proprietary data), checksummed like any other::
+
+    $PSHPC,<seq>,<stamp_s>,<tau_u_N>,<tau_r_Nm>*hh
+
+``seq`` counts up from 0, ``stamp_s`` is the command's time [s], tau_u the surge force [N] and
+tau_r the yaw moment [N m] (counter-clockwise positive, as in REP-103). A vessel applies the
+newest command and goes to zero thrust when none has come for its timeout.
+
+Conventions: NMEA headings and courses are clockwise from true north; :func:`enu_yaw` turns
+them into ROS yaw (counter-clockwise from east). Positions become local ENU metres around a
+datum with :class:`LocalFrame`.
+"""
+
+from dataclasses import dataclass, field
+import math
+from typing import Optional
+
+KNOT = 1852.0 / 3600.0  # [m/s]
+WGS84_A = 6378137.0  # semi-major axis [m]
+WGS84_E2 = 6.69437999014e-3  # first eccentricity squared
+
+
+class NmeaError(ValueError):
+    """A sentence was refused; ``kind`` says why (checksum, malformed, unsupported, ...)."""
+
+    def __init__(self, kind: str, message: str):
+        super().__init__(message)
+        self.kind = kind
+
+
+def checksum(body: str) -> str:
+    """Return the two hex digits of the XOR of the characters of body (between $ and *)."""
+    c = 0
+    for ch in body:
+        c ^= ord(ch)
+    return f'{c:02X}'
+
+
+def sentence(body: str) -> str:
+    """Return '$' + body + '*hh' with its checksum."""
+    return f'${body}*{checksum(body)}'
+
+
+@dataclass(frozen=True)
+class Fix:
+    """A position (GGA, RMC); valid is False for a fix that reports no position (dropout)."""
+
+    talker: str
+    kind: str
+    time_s: float  # seconds since UTC midnight
+    lat_deg: Optional[float]
+    lon_deg: Optional[float]
+    valid: bool
+    sog_mps: Optional[float] = None  # RMC only
+    cog_deg: Optional[float] = None  # RMC only
+
+
+@dataclass(frozen=True)
+class Heading:
+    """True heading (HDT), clockwise from north [deg]."""
+
+    talker: str
+    heading_deg: float
+
+
+@dataclass(frozen=True)
+class Velocity:
+    """Course and speed over ground (VTG)."""
+
+    talker: str
+    cog_deg: Optional[float]
+    sog_mps: float
+
+
+@dataclass(frozen=True)
+class RateOfTurn:
+    """Rate of turn (ROT) [deg/min], positive to starboard; valid from its A/V flag."""
+
+    talker: str
+    rate_deg_per_min: float
+    valid: bool
+
+
+@dataclass(frozen=True)
+class Command:
+    """A surge/yaw command sentence ($PSHPC)."""
+
+    seq: int
+    stamp_s: float
+    tau_u: float
+    tau_r: float
+
+
+def _float(s: str, what: str) -> float:
+    try:
+        v = float(s)
+    except ValueError:
+        raise NmeaError('malformed', f'{what}: not a number: {s!r}') from None
+    if not math.isfinite(v):
+        raise NmeaError('malformed', f'{what}: not finite: {s!r}')
+    return v
+
+
+def _time(s: str) -> float:
+    if len(s) < 6 or not s[:6].isdigit():
+        raise NmeaError('malformed', f'time: expected hhmmss[.ss], got {s!r}')
+    h, m = int(s[:2]), int(s[2:4])
+    sec = _float(s[4:], 'time')
+    if h > 23 or m > 59 or not 0 <= sec < 61:
+        raise NmeaError('malformed', f'time out of range: {s!r}')
+    return h * 3600 + m * 60 + sec
+
+
+def _angle(value: str, hemi: str, deg_digits: int, pos: str, neg: str, limit: float) -> float:
+    if len(value) < deg_digits + 2 or not value[:deg_digits].isdigit():
+        raise NmeaError('malformed', f'coordinate: {value!r}')
+    deg = int(value[:deg_digits])
+    minutes = _float(value[deg_digits:], 'coordinate minutes')
+    if minutes >= 60 or minutes < 0:
+        raise NmeaError('malformed', f'coordinate minutes out of range: {value!r}')
+    v = deg + minutes / 60.0
+    if hemi not in (pos, neg) or v > limit:
+        raise NmeaError('malformed', f'coordinate out of range: {value} {hemi}')
+    return -v if hemi == neg else v
+
+
+def _position(fields, i):
+    if not fields[i] and not fields[i + 2]:
+        return None, None
+    lat = _angle(fields[i], fields[i + 1], 2, 'N', 'S', 90.0)
+    lon = _angle(fields[i + 2], fields[i + 3], 3, 'E', 'W', 180.0)
+    return lat, lon
+
+
+def _need(fields, n, kind):
+    if len(fields) < n:
+        raise NmeaError('malformed', f'{kind}: {len(fields)} fields, expected at least {n}')
+
+
+def parse(line: str):
+    """Return the parsed sentence of one line, or raise NmeaError (never anything else)."""
+    try:
+        return _parse(line)
+    except NmeaError:
+        raise
+    except (ValueError, IndexError) as exc:  # anything the field checks did not foresee
+        raise NmeaError('malformed', f'{type(exc).__name__}: {exc}') from None
+
+
+def _parse(line: str):
+    line = line.strip()
+    if not line.startswith('$'):
+        raise NmeaError('malformed', 'does not start with $')
+    star = line.rfind('*')
+    if star < 0 or len(line) - star != 3:
+        raise NmeaError('truncated', 'no *hh checksum at the end')
+    body, given = line[1:star], line[star + 1:].upper()
+    if not body.isascii() or not body.isprintable():
+        raise NmeaError('malformed', 'non-printable characters')
+    if checksum(body) != given:
+        raise NmeaError('checksum', f'checksum {given} != {checksum(body)}')
+    fields = body.split(',')
+    head = fields[0]
+    if head == 'PSHPC':
+        _need(fields, 5, 'PSHPC')
+        seq = fields[1]
+        if not seq.isdigit():
+            raise NmeaError('malformed', f'PSHPC: sequence {seq!r}')
+        return Command(int(seq), _float(fields[2], 'stamp'), _float(fields[3], 'tau_u'),
+                       _float(fields[4], 'tau_r'))
+    if len(head) != 5 or not head.isalpha() or not head.isupper():
+        raise NmeaError('malformed', f'address field {head!r}')
+    talker, kind = head[:2], head[2:]
+    if kind == 'GGA':
+        _need(fields, 7, kind)
+        quality = fields[6]
+        if not quality.isdigit():
+            raise NmeaError('malformed', f'GGA fix quality {quality!r}')
+        lat, lon = _position(fields, 2)
+        valid = int(quality) > 0 and lat is not None
+        return Fix(talker, kind, _time(fields[1]), lat, lon, valid)
+    if kind == 'RMC':
+        _need(fields, 9, kind)
+        if fields[2] not in ('A', 'V'):
+            raise NmeaError('malformed', f'RMC status {fields[2]!r}')
+        lat, lon = _position(fields, 3)
+        sog = _float(fields[7], 'RMC speed') * KNOT if fields[7] else None
+        cog = _float(fields[8], 'RMC course') % 360.0 if fields[8] else None
+        return Fix(talker, kind, _time(fields[1]), lat, lon,
+                   fields[2] == 'A' and lat is not None, sog, cog)
+    if kind == 'HDT':
+        _need(fields, 3, kind)
+        if fields[2] != 'T':
+            raise NmeaError('malformed', 'HDT: heading is not marked T (true)')
+        h = _float(fields[1], 'heading')
+        if not 0.0 <= h <= 360.0:
+            raise NmeaError('malformed', f'HDT: heading {h} out of range')
+        return Heading(talker, h % 360.0)
+    if kind == 'VTG':
+        _need(fields, 8, kind)
+        cog = _float(fields[1], 'VTG course') % 360.0 if fields[1] else None
+        if fields[5] and fields[6] == 'N':
+            sog = _float(fields[5], 'VTG speed') * KNOT
+        elif len(fields) > 8 and fields[7] and fields[8] == 'K':
+            sog = _float(fields[7], 'VTG speed') / 3.6
+        else:
+            raise NmeaError('malformed', 'VTG: no speed in knots or km/h')
+        return Velocity(talker, cog, sog)
+    if kind == 'ROT':
+        _need(fields, 3, kind)
+        if fields[2] not in ('A', 'V'):
+            raise NmeaError('malformed', f'ROT status {fields[2]!r}')
+        return RateOfTurn(talker, _float(fields[1], 'rate of turn'), fields[2] == 'A')
+    raise NmeaError('unsupported', f'sentence {kind} is not used by this driver')
+
+
+def command_sentence(cmd: Command) -> str:
+    """Return the $PSHPC sentence of a command (6 decimals, checksummed)."""
+    for v in (cmd.stamp_s, cmd.tau_u, cmd.tau_r):
+        if not math.isfinite(v):
+            raise ValueError(f'refusing to encode a non-finite command value {v!r}')
+    return sentence(f'PSHPC,{cmd.seq},{cmd.stamp_s:.6f},{cmd.tau_u:.6f},{cmd.tau_r:.6f}')
+
+
+@dataclass
+class SentenceParser:
+    """Parse a stream of lines; count what is accepted and everything that is refused.
+
+    Out-of-order fixes (a UTC time earlier than the last accepted one of the same kind, within
+    the same day) are refused and counted; fixes that report no position count as dropouts
+    but are returned, so the driver knows the GPS is gone.
+    """
+
+    counts: dict = field(default_factory=lambda: dict.fromkeys(
+        ('accepted', 'checksum', 'malformed', 'truncated', 'unsupported', 'out_of_order',
+         'dropouts'), 0))
+    _last_time: dict = field(default_factory=dict)
+
+    def feed(self, line):
+        """Return the parsed sentence, or None when the line is refused (and counted)."""
+        try:
+            if isinstance(line, bytes):
+                line = line.decode('ascii')
+            msg = parse(line)
+        except UnicodeDecodeError:
+            self.counts['malformed'] += 1
+            return None
+        except NmeaError as exc:
+            self.counts[exc.kind] += 1
+            return None
+        if isinstance(msg, Fix):
+            last = self._last_time.get(msg.kind)
+            # A jump back of more than 12 h is a new UTC day, not disorder.
+            if last is not None and msg.time_s < last and last - msg.time_s < 43200:
+                self.counts['out_of_order'] += 1
+                return None
+            self._last_time[msg.kind] = msg.time_s
+            if not msg.valid:
+                self.counts['dropouts'] += 1
+        self.counts['accepted'] += 1
+        return msg
+
+    def refused(self) -> int:
+        """Return the number of lines refused so far."""
+        return sum(v for k, v in self.counts.items() if k not in ('accepted', 'dropouts'))
+
+
+class LocalFrame:
+    """Geodetic latitude/longitude to local ENU metres around a datum (tangent plane).
+
+    Uses the WGS84 meridional and prime-vertical radii at the datum; the error grows with
+    the square of the distance (below 1 cm within 1 km), which suits a driver whose odom frame
+    is anchored at the start of a mission.
+    """
+
+    def __init__(self, lat0_deg: float, lon0_deg: float):
+        if not (-90.0 < lat0_deg < 90.0 and -180.0 <= lon0_deg <= 180.0):
+            raise ValueError(f'datum out of range: {lat0_deg}, {lon0_deg}')
+        phi = math.radians(lat0_deg)
+        w = math.sqrt(1.0 - WGS84_E2 * math.sin(phi) ** 2)
+        self.r_north = WGS84_A * (1.0 - WGS84_E2) / w ** 3  # meridional radius [m]
+        self.r_east = WGS84_A / w * math.cos(phi)  # prime vertical radius times cos(lat)
+        self.lat0, self.lon0 = lat0_deg, lon0_deg
+
+    def to_local(self, lat_deg: float, lon_deg: float) -> tuple:
+        """Return (x east, y north) [m] of a geodetic position."""
+        dlon = (lon_deg - self.lon0 + 180.0) % 360.0 - 180.0
+        return (math.radians(dlon) * self.r_east,
+                math.radians(lat_deg - self.lat0) * self.r_north)
+
+
+def enu_yaw(heading_deg: float) -> float:
+    """Return the ROS yaw [rad] (counter-clockwise from east) of a heading clockwise from north."""
+    return math.remainder(math.radians(90.0 - heading_deg), 2.0 * math.pi)
+
+
+def body_velocity(sog_mps: float, cog_deg: float, heading_deg: float) -> tuple:
+    """Return (u, v) [m/s] in base_link (FLU) from speed and course over ground and heading."""
+    slip = math.radians(heading_deg - cog_deg)  # course relative to the bow, CCW positive
+    return sog_mps * math.cos(slip), sog_mps * math.sin(slip)
+
+
+def yaw_rate(rate_deg_per_min: float) -> float:
+    """Return r [rad/s] (counter-clockwise positive) of an NMEA rate of turn."""
+    return -math.radians(rate_deg_per_min) / 60.0
