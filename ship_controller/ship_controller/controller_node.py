@@ -85,6 +85,8 @@ class ControllerNode(Node):
         wait_for_subscribers(self, ((self.pub_cmd, self.gates[0]),
                                     (self.pub_diag, self.gates[1])))
 
+    # The two rejection branches below log from separate call sites on purpose: rclpy throttles
+    # per call site, and a shared helper would let one kind of rejection hide the other.
     def on_odom(self, msg: Odometry) -> None:
         self.t_odom = time.perf_counter()
         state = state_of(msg)

@@ -74,9 +74,9 @@ class RecorderNode(Node):
         return cid
 
     def on_message(self, i: int, data: bytes) -> None:
-        if self.first_wall is None:
-            self.first_wall = time.monotonic()
         self.last_wall = time.monotonic()
+        if self.first_wall is None:
+            self.first_wall = self.last_wall
         sec, nsec = _STAMP.unpack_from(data, 4)
         ns = sec * 1_000_000_000 + nsec
         entry = self.entries[i]

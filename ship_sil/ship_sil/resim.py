@@ -65,15 +65,14 @@ def apply_overrides(scenario: dict, settings) -> dict:
     return out
 
 
-def load_recording(bag: Path) -> dict:
-    """Return the recorded raw messages the re-simulation needs, keyed by stamp."""
+def load_recording(bag: Path) -> tuple:
+    """Return ({topic: [(stamp ns, raw bytes)]}, namespace) of what re-simulation needs."""
     from rosbags.highlevel import AnyReader
     out = {}
     with AnyReader([bag]) as reader:
         topics = {c.topic for c in reader.connections}
         names = {t: find_topic(topics, t) for t in (TOPIC_ODOM, TOPIC_REFERENCE, TOPIC_COMMAND)}
-        diag = [t for t in topics if t.endswith('/' + TOPIC_DIAGNOSTICS)]
-        names[TOPIC_DIAGNOSTICS] = diag[0] if diag else None
+        names[TOPIC_DIAGNOSTICS] = find_topic(topics, TOPIC_DIAGNOSTICS, required=False)
         for key, topic in names.items():
             out[key] = []
             if topic is None:
@@ -81,7 +80,7 @@ def load_recording(bag: Path) -> dict:
             conns = [c for c in reader.connections if c.topic == topic]
             for _, ns, raw in reader.messages(connections=conns):
                 out[key].append((ns, bytes(raw)))
-    return out
+    return out, names[TOPIC_ODOM].rsplit('/', 1)[0] or '/'
 
 
 class Driver(Node):
@@ -141,7 +140,7 @@ def run(args) -> int:
                            f'by run_sil.py')
         scenario = scenario_from_dict(apply_overrides(yaml.safe_load(custom['scenario']),
                                                       args.set))
-        recording = load_recording(bag)
+        recording, namespace = load_recording(bag)
     except (BagError, ConfigError) as exc:
         print(f'resim: {exc}', file=sys.stderr)
         return 2
@@ -153,7 +152,6 @@ def run(args) -> int:
     params.update(command_subscribers=1, diagnostics_subscribers=1,
                   duration=0.0 if mode == 'realtime' else scenario.duration)
     env = environment()
-    namespace = find_topic(_topics(bag), TOPIC_ODOM).rsplit('/', 1)[0] or '/'
     rclpy.init(domain_id=int(env['ROS_DOMAIN_ID']))
     node = Driver(namespace)
     executor = make_executor()
@@ -190,11 +188,6 @@ def run(args) -> int:
         Path(args.json).write_text(json.dumps({'identical': same, 'topics': report},
                                               indent=2) + '\n')
     return 1 if (args.fail_on_difference and not same) else 0
-
-
-def _topics(bag: Path):
-    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-    return [t['topic_metadata']['name'] for t in info['topics_with_message_count']]
 
 
 def _drive(node, executor, recording, proc, namespace):
