@@ -14,10 +14,12 @@ setup(
     zip_safe=True,
     maintainer='Ship SIL maintainers',
     maintainer_email='ship-sil@example.com',
-    description='Vessel drivers: an NMEA 0183 protocol core.',
+    description='Vessel drivers: an NMEA 0183 driver node and a vessel emulator.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'nmea_driver = ship_vessel_driver.nmea_driver_node:main',
+            'vessel_emulator = ship_vessel_driver.emulator:main',
         ],
     },
 )

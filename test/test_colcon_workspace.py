@@ -22,12 +22,14 @@ def workspace(tmp_path_factory):
 
 def test_colcon_installs_every_package(workspace):
     index = workspace / 'share' / 'ament_index' / 'resource_index' / 'packages'
-    for pkg in ('ship_interfaces', 'ship_plant', 'ship_planner', 'ship_controller', 'ship_sil'):
+    for pkg in ('ship_interfaces', 'ship_plant', 'ship_planner', 'ship_controller', 'ship_sil',
+                'ship_vessel_driver'):
         assert (index / pkg).exists(), pkg
         assert (workspace / 'share' / pkg / 'package.xml').exists(), pkg
     for pkg, exe in (('ship_plant', 'plant_node'), ('ship_planner', 'planner_node'),
                      ('ship_controller', 'controller_node'), ('ship_sil', 'recorder'),
-                     ('ship_sil', 'smoke_talker')):
+                     ('ship_sil', 'smoke_talker'), ('ship_vessel_driver', 'nmea_driver'),
+                     ('ship_vessel_driver', 'vessel_emulator')):
         assert (workspace / 'lib' / pkg / exe).exists(), (pkg, exe)
     site = workspace / 'lib' / f'python{sys.version_info[0]}.{sys.version_info[1]}' / \
         'site-packages'

@@ -210,7 +210,7 @@ def test_controller_refuses_garbage_and_never_publishes_it(tmp_path):
     from ship_sil.launch import node_parameters
     from ship_sil.scenario import BUILTIN
     sc = BUILTIN['paper']
-    params = node_parameters(sc, False, False)['controller']
+    params = node_parameters(sc, False, 'lockstep')['controller']
     params.update(duration=0.0, command_subscribers=1)
     domain = claim_domain()
     proc, log = _node('ship_controller.controller_node', params, domain, tmp_path)
@@ -264,7 +264,7 @@ def test_plant_never_integrates_garbage_and_enforces_limits(tmp_path):
     from ship_sil.scenario import BUILTIN
     sc = BUILTIN['paper'].with_(limits=ActuatorLimits(tau_u_max=50.0, tau_r_max=5.0),
                                 duration=1.0)
-    params = node_parameters(sc, False, False)['plant']
+    params = node_parameters(sc, False, 'lockstep')['plant']
     params.update(odom_subscribers=1, clock_subscribers=0)
     domain = claim_domain()
     proc, log = _node('ship_plant.plant_node', params, domain, tmp_path)

@@ -67,7 +67,8 @@ def test_bad_values_name_the_key_and_the_allowed_range(data, message):
 
 
 def test_bad_files(tmp_path):
-    with pytest.raises(ConfigError, match=r'not a built-in scenario \(paper, paper_drag\)'):
+    with pytest.raises(ConfigError,
+                       match=r'not a built-in scenario \(paper, paper_drag, paper_short\)'):
         load_scenario('no_such_scenario')
     with pytest.raises(ConfigError, match=r'cannot read the scenario file'):
         load_scenario(str(tmp_path / 'missing.yaml'))

@@ -5,14 +5,28 @@ publishes ``cmd_wrench`` (geometry_msgs/WrenchStamped, force.x = tau_u [N], torq
 tau_r [N m]) and ``controller/diagnostics`` (ship_interfaces/ControllerDiagnostics), both
 stamped like the odometry they answer.
 
-Odometry k is paired with the reference of the same stamp, whichever arrives first; nothing
-depends on arrival order or on the wall clock. In ``realtime`` mode, odometry whose
-reference has not arrived yet uses the newest earlier reference and is counted as
-``reference_late``. Odometry or references that are not finite or not physically possible
+Pairing odometry with a reference (parameter ``mode``):
+
+* ``lockstep``: odometry k is paired with the reference of the same stamp, whichever arrives
+  first; nothing depends on arrival order or on the wall clock.
+* ``realtime`` (SIL paced to the wall clock) and ``external`` (a real or emulated vessel on
+  the wall clock): each odometry sample is paired with the newest reference whose stamp is
+  not later than its own, and answered at once. Odometry with no such reference, or with
+  only one older than ``stale_timeout``, gets no command (counted as ``no_reference``).
+
+Watchdog (``realtime`` and ``external``, armed by the first command): a timer on the node's
+clock checks, at the control rate, when odometry last arrived and how new the newest
+reference is. When either is older than ``stale_timeout``, the controller publishes zero
+commands, with diagnostics whose status says why (STATUS_STALE_ODOMETRY,
+STATUS_STALE_REFERENCE), logs it once, and logs again when data returns; the law's commands
+resume with the first fresh pair.
+
+Odometry or references that are not finite or not physically possible
 (ship_plant.ros_interface.plausible_*) are rejected (counted, logged throttled) and produce
 no command; a command the law makes non-finite is replaced by zero thrust.
 """
 
+from collections import deque
 import sys
 import time
 
@@ -20,7 +34,7 @@ from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from ship_controller.backstepping import BacksteppingController, Gains
-from ship_controller.ros_messages import diagnostics_msg
+from ship_controller.ros_messages import diagnostics_msg, watchdog_msg
 from ship_interfaces.msg import ControllerDiagnostics, ReferenceState
 from ship_planner.ros_messages import reference_of
 from ship_plant.config import from_dict
@@ -32,7 +46,7 @@ from ship_plant.ros_interface import (declare_record, declare_simple,
                                       QOS_DATA,
                                       read_record, run_node, state_of, Timing, TOPIC_COMMAND,
                                       TOPIC_DIAGNOSTICS, TOPIC_ODOM, TOPIC_REFERENCE,
-                                      wait_for_subscribers, wrench)
+                                      wait_for_publishers, wait_for_subscribers, wrench)
 
 RECORDS = (('model', ShipParams()), ('gains', Gains()), ('limits', ActuatorLimits()))
 
@@ -46,8 +60,12 @@ class ControllerNode(Node):
                               le=1000.0)
         duration = declare_simple(self, 'duration', 450.0, 'duration of the run; 0 runs until '
                                   'shut down', 's', ge=0.0)
-        self.mode = declare_simple(self, 'mode', 'lockstep', 'lockstep or realtime',
-                                   choices=('lockstep', 'realtime'))
+        self.mode = declare_simple(self, 'mode', 'lockstep', 'lockstep, realtime or external '
+                                   '(see the module documentation)',
+                                   choices=('lockstep', 'realtime', 'external'))
+        self.stale_timeout = declare_simple(self, 'stale_timeout', 0.5, 'realtime and '
+                                            'external: command zero when odometry or '
+                                            'reference is older than this', 's', gt=0.0)
         self.gates = (declare_simple(self, 'command_subscribers', 1, 'subscribers of '
                                      'cmd_wrench to wait for before the first command', ge=0),
                       declare_simple(self, 'diagnostics_subscribers', 0, 'subscribers of '
@@ -62,26 +80,48 @@ class ControllerNode(Node):
                                   name + '.')
         self.law = BacksteppingController(cfg['model'], cfg['gains'], cfg['limits'])
         self.period_ns = period_ns(rate)
-        self.last_ns = (int(round(duration * rate)) - 1) * self.period_ns if duration else None
+        self.last_step = int(round(duration * rate)) - 1 if duration else None
         self.pub_cmd = self.create_publisher(WrenchStamped, TOPIC_COMMAND, QOS_DATA)
         self.pub_diag = self.create_publisher(ControllerDiagnostics, TOPIC_DIAGNOSTICS,
                                               QOS_DATA)
-        self.create_subscription(Odometry, TOPIC_ODOM, self.on_odom, QOS_DATA)
-        self.create_subscription(ReferenceState, TOPIC_REFERENCE, self.on_reference, QOS_DATA)
-        self.refs = {}  # stamp ns -> Reference, waiting for their odometry
-        self.states = {}  # stamp ns -> state, waiting for their reference
-        self.newest_ref = None
+        self.sub_odom = self.create_subscription(Odometry, TOPIC_ODOM, self.on_odom, QOS_DATA)
+        if self.mode != 'external':
+            self.subscribe_reference()
+        self.refs = {}  # lockstep: stamp ns -> (step, Reference), waiting for their odometry
+        self.states = {}  # lockstep: stamp ns -> state, waiting for their reference
+        self.queue = deque()  # realtime/external: (stamp ns, step, Reference), oldest first
+        self.stale_ns = int(self.stale_timeout * 1e9)
+        self.odom_arrival = None  # node clock [ns] when the newest odometry arrived
+        self.watchdog = None  # status of the watchdog's zero commands while they last
+        if self.mode != 'lockstep':
+            self.create_timer(1.0 / rate, self.on_watchdog)
         self.published = 0
+        self.zero_commands = 0
         self.t_odom = 0.0
         self.cmd_msg = WrenchStamped()
         self.diag_msg = ControllerDiagnostics()
-        self.counts = {'rejected_odom': 0, 'rejected_reference': 0, 'reference_late': 0,
-                       'unsafe_command': 0}
+        self.watchdog_zero = 0
+        self.counts = {'rejected_odom': 0, 'rejected_reference': 0, 'no_reference': 0,
+                       'unsafe_command': 0, 'stale_odometry': 0, 'stale_reference': 0,
+                       'reference_out_of_order': 0}
         self.done = False
         self.exit_code = 0
 
+    def subscribe_reference(self) -> None:
+        """Subscribe to the reference (the planner waits for this subscription)."""
+        self.create_subscription(ReferenceState, TOPIC_REFERENCE, self.on_reference, QOS_DATA)
+
     def start(self) -> None:
-        """Wait for the run's subscribers of commands and diagnostics."""
+        """Wait for the run's subscribers of commands and diagnostics.
+
+        External mode: first wait until the odometry subscription has matched the vessel's
+        driver, and only then subscribe to the reference. The planner starts the reference
+        once this subscription has matched, so the controller hears the vessel from the
+        reference's first sample on.
+        """
+        if self.mode == 'external':
+            wait_for_publishers(self.sub_odom, 1)
+            self.subscribe_reference()
         wait_for_subscribers(self, ((self.pub_cmd, self.gates[0]),
                                     (self.pub_diag, self.gates[1])))
 
@@ -97,15 +137,21 @@ class ControllerNode(Node):
                                     throttle_duration_sec=1.0)
             return
         ns = from_time(msg.header.stamp)
-        ref = self.refs.pop(ns, None)
-        if ref is None and self.mode == 'realtime' and self.newest_ref is not None \
-                and self.newest_ref.t * 1e9 < ns:
-            self.counts['reference_late'] += 1
-            ref = self.newest_ref
-        if ref is None:
+        if self.mode != 'lockstep':
+            self.odom_arrival = self.get_clock().now().nanoseconds
+            q = self.queue
+            while len(q) > 1 and q[1][0] <= ns:  # drop references newer ones replace
+                q.popleft()
+            if q and ns - self.stale_ns <= q[0][0] <= ns:
+                self.command(ns, state, *q[0][1:])
+            elif q or self.published:  # (odometry before the reference's start is expected)
+                self.counts['no_reference'] += 1
+            return
+        pair = self.refs.pop(ns, None)
+        if pair is None:
             self.states[ns] = state
         else:
-            self.command(ns, state, ref)
+            self.command(ns, state, *pair)
 
     def on_reference(self, msg: ReferenceState) -> None:
         ref = reference_of(msg)
@@ -116,37 +162,67 @@ class ControllerNode(Node):
                                     throttle_duration_sec=1.0)
             return
         ns = from_time(msg.header.stamp)
-        self.newest_ref = ref
+        if self.mode != 'lockstep':
+            if self.queue and ns <= self.queue[-1][0]:
+                self.counts['reference_out_of_order'] += 1
+                return
+            self.queue.append((ns, msg.step, ref))
+            return
         state = self.states.pop(ns, None)
         if state is None:
-            self.refs[ns] = ref
+            self.refs[ns] = (msg.step, ref)
         else:
-            self.command(ns, state, ref)
+            self.command(ns, state, msg.step, ref)
 
-    def command(self, ns: int, state: tuple, ref) -> None:
-        """Publish the command for stamp ns, and its diagnostics."""
+    def command(self, ns: int, state: tuple, step: int, ref) -> None:
+        """Publish the command for stamp ns (reference sample step), and its diagnostics."""
         c = self.law.compute(*state, ref)
         if not plausible_command(c.tau_u, c.tau_r):  # never send garbage to the actuators
             self.counts['unsafe_command'] += 1
             self.get_logger().error(f'the law gave ({c.tau_u}, {c.tau_r}); sent zero thrust',
                                     throttle_duration_sec=1.0)
             c = c._replace(tau_u=0.0, tau_r=0.0)
-        k = ns // self.period_ns
         self.pub_cmd.publish(wrench(ns, c.tau_u, c.tau_r, self.cmd_msg))
         self.timing.add(time.perf_counter() - self.t_odom)
-        self.pub_diag.publish(diagnostics_msg(c, k, ns, self.diag_msg))
+        self.pub_diag.publish(diagnostics_msg(c, step, ns, self.diag_msg))
         self.published += 1
-        if self.mode == 'realtime':  # forget references that can no longer be used
-            for old in [t for t in self.refs if t <= ns]:
-                del self.refs[old]
-        if self.last_ns is not None and ns >= self.last_ns:
+        if self.watchdog is not None:
+            self.get_logger().info(f'tracking resumed after {self.watchdog_zero} zero commands')
+            self.watchdog = None
+        if self.last_step is not None and step >= self.last_step:
             self.done = True
+
+    def on_watchdog(self) -> None:
+        """Command zero while odometry or reference is stale (realtime and external)."""
+        if self.published == 0 or self.done:
+            return  # armed by the first command
+        now = self.get_clock().now().nanoseconds
+        if now - self.odom_arrival > self.stale_ns:
+            status, what = ControllerDiagnostics.STATUS_STALE_ODOMETRY, 'odometry'
+            age = now - self.odom_arrival
+        elif not self.queue or now - self.queue[-1][0] > self.stale_ns:
+            status, what = ControllerDiagnostics.STATUS_STALE_REFERENCE, 'reference'
+            age = now - self.queue[-1][0] if self.queue else 0
+        else:
+            return
+        if self.watchdog != status:
+            self.counts['stale_' + what] += 1
+            self.watchdog_zero = 0
+            self.get_logger().warning(f'{what} is stale ({age * 1e-9:.2f} s > '
+                                      f'{self.stale_timeout:g} s): commanding zero thrust')
+            self.watchdog = status
+        step = self.queue[-1][1] if self.queue else 0
+        self.pub_cmd.publish(wrench(now, 0.0, 0.0, self.cmd_msg))
+        self.pub_diag.publish(watchdog_msg(status, step, now, self.diag_msg))
+        self.zero_commands += 1
+        self.watchdog_zero += 1
 
     def finish(self) -> None:
         """Wait until the plant and recorder have every command."""
         finish_publishers((self.pub_cmd, self.pub_diag))
-        self.get_logger().info(f'published {self.pub_cmd.topic_name}={self.published} '
-                               f'{self.pub_diag.topic_name}={self.published}')
+        n = self.published + self.zero_commands
+        self.get_logger().info(f'published {self.pub_cmd.topic_name}={n} '
+                               f'{self.pub_diag.topic_name}={n}')
         self.timing.report(self, 'odom_to_command')
         bad = {k: v for k, v in self.counts.items() if v}
         if bad:

@@ -10,6 +10,7 @@ def diagnostics_msg(cmd: Command, k: int, ns: int,
                     msg: ControllerDiagnostics = None) -> ControllerDiagnostics:
     """Fill (or make) the diagnostics message of command k stamped ns nanoseconds."""
     msg = msg or ControllerDiagnostics()
+    msg.status = ControllerDiagnostics.STATUS_OK
     d = cmd.diag
     msg.header.stamp = to_time(ns)
     msg.header.frame_id = WORLD_FRAME
@@ -18,4 +19,19 @@ def diagnostics_msg(cmd: Command, k: int, ns: int,
     msg.z_u, msg.z_v, msg.z_r, msg.v4 = d.z_u, d.z_v, d.z_r, d.v4
     msg.tau_u, msg.tau_r = d.tau_u, d.tau_r
     msg.saturated = cmd.saturated
+    return msg
+
+
+def watchdog_msg(status: int, k: int, ns: int,
+                 msg: ControllerDiagnostics = None) -> ControllerDiagnostics:
+    """Fill (or make) the diagnostics of a watchdog's zero command: errors NaN, status set."""
+    msg = msg or ControllerDiagnostics()
+    msg.header.stamp = to_time(ns)
+    msg.header.frame_id = WORLD_FRAME
+    msg.step = k
+    nan = float('nan')
+    msg.x_e = msg.y_e = msg.psi_e = msg.z_u = msg.z_v = msg.z_r = msg.v4 = nan
+    msg.tau_u = msg.tau_r = 0.0
+    msg.saturated = False
+    msg.status = status
     return msg

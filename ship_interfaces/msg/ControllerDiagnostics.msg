@@ -4,7 +4,7 @@
 # command was what it was. Error coordinates follow the paper (eqs. (21), (32), (46));
 # position errors are expressed in the odom frame, velocity errors in the body frame.
 
-std_msgs/Header header  # stamp: sim time of the odometry/reference pair used; frame_id: odom
+std_msgs/Header header  # stamp: time of the odometry it answers (see status); frame_id: odom
 uint64 step             # control step index k of the reference that was tracked
 
 float64 x_e    # x - x_r: position error along odom +x [m]
@@ -18,3 +18,10 @@ float64 v4     # Lyapunov function V4 of the error system [m^2, mixed units as i
 float64 tau_u  # surge force asked for by the control law, before any limit [N]
 float64 tau_r  # yaw moment asked for by the control law, before any limit [N m]
 bool saturated  # true when a configured actuator limit clipped the published command
+
+# Why the command is what it is. A watchdog command (any status but OK) is zero thrust; it
+# is stamped with the controller's clock when it was sent and its error fields are NaN.
+uint8 STATUS_OK=0               # the law's command for this odometry/reference pair
+uint8 STATUS_STALE_ODOMETRY=1   # watchdog: no odometry for longer than stale_timeout
+uint8 STATUS_STALE_REFERENCE=2  # watchdog: no usable reference for longer than stale_timeout
+uint8 status  # one of the STATUS_* values above

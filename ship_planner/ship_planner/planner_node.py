@@ -5,10 +5,16 @@ t_k = k * period. The reference does not depend on the ship, so the planner runs
 ``lookahead`` steps ahead of ``/clock``: the controller finds reference k waiting when
 odometry k arrives, and the planner stays off the lockstep critical path. It stops after the
 last step of ``duration``.
+
+In ``external`` mode (a real or emulated vessel, no /clock, the node clock is the wall clock)
+the reference starts when the vessel does: the planner waits up to ``odom_timeout`` for the
+first odometry, takes that moment as t_0, stamps sample k with t_0 + k * period, and a timer
+on the node clock keeps ``lookahead`` samples published ahead of now.
 """
 
 import sys
 
+from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from ship_interfaces.msg import ReferenceState
@@ -19,8 +25,8 @@ from ship_plant.config import from_dict
 from ship_plant.model import ShipParams
 from ship_plant.ros_interface import (declare_record, declare_simple, finish_publishers,
                                       from_time, period_ns, QOS_DATA, QOS_LATEST, read_record,
-                                      run_node, stamp_ns, TOPIC_CLOCK, TOPIC_REFERENCE,
-                                      wait_for_subscribers)
+                                      run_node, stamp_ns, TOPIC_CLOCK, TOPIC_ODOM,
+                                      TOPIC_REFERENCE, wait_for_subscribers)
 
 
 class PlannerNode(Node):
@@ -38,6 +44,12 @@ class PlannerNode(Node):
                                         '/clock', ge=1, le=100000)
         self.gate = declare_simple(self, 'reference_subscribers', 1, 'subscribers of '
                                    'reference to wait for before the first sample', ge=0)
+        self.mode = declare_simple(self, 'mode', 'lockstep', 'lockstep or realtime (follow '
+                                   '/clock), external (start at the first odometry, follow '
+                                   'the node clock)',
+                                   choices=('lockstep', 'realtime', 'external'))
+        self.odom_timeout = declare_simple(self, 'odom_timeout', 30.0, 'external: how long to '
+                                           'wait for the first odometry', 's', gt=0.0)
         kind = declare_simple(self, 'path.kind', Sinusoid.kind, 'kind of path',
                               choices=tuple(PATHS))
         declare_record(self, 'model.', ShipParams())
@@ -52,7 +64,9 @@ class PlannerNode(Node):
         self.steps = int(round(duration * rate))
         self.planner = Planner(model, path, 1.0 / rate, substeps, init=init)
         self.pub = self.create_publisher(ReferenceState, TOPIC_REFERENCE, QOS_DATA)
-        self.create_subscription(Clock, TOPIC_CLOCK, self.on_clock, QOS_LATEST)
+        if self.mode != 'external':
+            self.create_subscription(Clock, TOPIC_CLOCK, self.on_clock, QOS_LATEST)
+        self.t0_ns = 0  # stamp of sample 0
         self.msg = ReferenceState()
         self.done = False
         self.exit_code = 0
@@ -60,7 +74,26 @@ class PlannerNode(Node):
     def start(self) -> None:
         """Wait for the run's subscribers, then publish the first lookahead window."""
         wait_for_subscribers(self, ((self.pub, self.gate),))
+        if self.mode == 'external':
+            self.wait_for_vessel()
+            self.create_timer(self.planner.period / 2, self.on_timer)
         self.publish_until(self.lookahead)
+
+    def wait_for_vessel(self) -> None:
+        """External mode: block until the first odometry; it starts the reference."""
+        from rclpy.wait_for_message import wait_for_message
+        topic = self.resolve_topic_name(TOPIC_ODOM)
+        ok, _ = wait_for_message(Odometry, self, TOPIC_ODOM, qos_profile=QOS_DATA,
+                                 time_to_wait=self.odom_timeout)
+        if not ok:
+            raise TimeoutError(f'no odometry on {topic} within {self.odom_timeout:g} s: is the '
+                               f'vessel driver running, in this ROS domain and namespace?')
+        self.t0_ns = self.get_clock().now().nanoseconds
+        self.get_logger().info(f'odometry on {topic}: the reference starts now')
+
+    def on_timer(self) -> None:
+        now = self.get_clock().now().nanoseconds - self.t0_ns
+        self.publish_until(now // self.period_ns + 1 + self.lookahead)
 
     def publish_until(self, k_end: int) -> None:
         """Publish every sample k < min(k_end, steps) not yet published."""
@@ -68,7 +101,8 @@ class PlannerNode(Node):
         pl = self.planner
         while pl.k < k_end:
             self.pub.publish(reference_msg(pl.reference(), pl.k,
-                                           stamp_ns(pl.k, self.period_ns), self.msg))
+                                           self.t0_ns + stamp_ns(pl.k, self.period_ns),
+                                           self.msg))
             pl.advance()
         self.done = pl.k >= self.steps
 

@@ -14,7 +14,11 @@ topic                         type                              publisher   subs
 ``reference``                 ship_interfaces/ReferenceState    planner     controller, rec.
 ``controller/diagnostics``    ship_interfaces/ControllerDiag..  controller  recorder
 ``/clock``                    rosgraph_msgs/msg/Clock           plant       every node
+``nmea/status``               diagnostic_msgs/DiagnosticArray   NMEA drv.   recorder
 ============================  ================================  ==========  ==================
+
+An external vessel (run_sil.py --plant) replaces the plant: its driver publishes ``odom`` on
+the wall clock and there is no ``/clock``.
 
 QoS: every data topic is RELIABLE + KEEP_ALL + VOLATILE (:data:`QOS_DATA`). Each sample is a
 step of a deterministic run that the controller or the plant depends on and the recorder
@@ -50,6 +54,7 @@ TOPIC_COMMAND = 'cmd_wrench'
 TOPIC_REFERENCE = 'reference'
 TOPIC_DIAGNOSTICS = 'controller/diagnostics'
 TOPIC_CLOCK = '/clock'
+TOPIC_NMEA_STATUS = 'nmea/status'
 
 QOS_DATA = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
@@ -242,6 +247,16 @@ def wait_for_subscribers(node, gates, timeout: float = 30.0) -> None:
         time.sleep(0.002)
 
 
+def wait_for_publishers(subscription, count: int, timeout: float = 30.0) -> None:
+    """Block until subscription has matched at least count publishers (wall time, start-up)."""
+    deadline = time.monotonic() + timeout
+    while subscription.get_publisher_count() < count:
+        if time.monotonic() > deadline:
+            raise TimeoutError(f'{subscription.topic_name}: {subscription.get_publisher_count()} '
+                               f'of {count} publishers matched within {timeout:g} s')
+        time.sleep(0.002)
+
+
 def finish_publishers(publishers, timeout: float = 10.0) -> bool:
     """Wait until every subscriber has acknowledged every sample of the publishers."""
     ok = True
@@ -303,7 +318,8 @@ def run_node(factory, args=None) -> int:
 
     factory() builds the node (declaring and validating its parameters); its ``start()`` is
     called once (start-up gate, first samples), then the node is spun until its ``done`` is
-    true, then ``finish()`` waits for its last samples to be acknowledged. Exit codes: 0 when
+    true, then ``finish()`` waits for its last samples to be acknowledged. A node with a
+    ``safe_stop()`` (a vessel driver) has it called on every way out. Exit codes: 0 when
     done, 2 for a bad parameter (one line on stderr), 1 for a start-up timeout or a failed
     run, 130 on Ctrl-C or an external shutdown.
     """
@@ -338,5 +354,7 @@ def run_node(factory, args=None) -> int:
         return 130
     finally:
         if node is not None:
+            if hasattr(node, 'safe_stop'):  # a vessel driver: zero thrust, whatever happened
+                node.safe_stop()
             node.destroy_node()
         rclpy.try_shutdown()

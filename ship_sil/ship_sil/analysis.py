@@ -1,9 +1,10 @@
 """Metrics of a run computed from its bag alone (no ROS needed).
 
-:func:`load_run` turns a bag into aligned arrays (one row per control step, joined by
-stamp); :func:`metrics` computes what ``analyze_bag.py`` writes to metrics.json. Errors are
-computed from the recorded odometry and reference, not taken from the controller's
-diagnostics, so a bag from any controller (or a real vessel) is analysed the same way.
+:func:`load_run` turns a bag into aligned arrays (one row per commanded odometry sample,
+with the reference the controller paired it with); :func:`metrics` computes what
+``analyze_bag.py`` writes to metrics.json. Errors are computed from the recorded odometry
+and reference, not taken from the controller's diagnostics, so a bag from any controller
+(or a real vessel) is analysed the same way.
 """
 
 from dataclasses import dataclass
@@ -37,7 +38,7 @@ class Run:
 
     bag: Path
     scenario: dict
-    t: np.ndarray  # [s]
+    t: np.ndarray  # [s] from reference sample 0
     state: np.ndarray  # x, y, psi, u, v, r
     ref: np.ndarray  # x_r, y_r, psi_r, u_r, v_r, r_r, tau_ur, tau_rr
     cmd: np.ndarray  # tau_u, tau_r
@@ -74,7 +75,12 @@ def load_run(bag: Path) -> Run:
     cmd = dict(msgs[names['cmd_wrench']])
     diag = dict(msgs[names['controller/diagnostics']]) if names['controller/diagnostics'] \
         else {}
-    keys = sorted(set(odom) & set(ref) & set(cmd))
+    # Each commanded odometry sample with the newest reference not later than it: the rule of
+    # the controller (the same stamp in lockstep; an external vessel stamps its own times).
+    ref_keys = np.array(sorted(ref), dtype=np.int64)
+    answered = np.array(sorted(set(odom) & set(cmd)), dtype=np.int64)
+    idx = np.searchsorted(ref_keys, answered, side='right') - 1
+    keys, ref_of = answered[idx >= 0].tolist(), ref_keys[idx[idx >= 0]].tolist()
     if not keys:
         raise BagError(f'{bag}: no control step has odometry, reference and command together')
     nan8 = [math.nan] * 8
@@ -83,14 +89,20 @@ def load_run(bag: Path) -> Run:
                        o.twist.twist.linear.y, o.twist.twist.angular.z]
                       for o in (odom[k] for k in keys)])
     refs = np.array([[r.x, r.y, r.yaw, r.u, r.v, r.r, r.tau_u, r.tau_r]
-                     for r in (ref[k] for k in keys)])
+                     for r in (ref[k] for k in ref_of)])
     cmds = np.array([[c.wrench.force.x, c.wrench.torque.z] for c in (cmd[k] for k in keys)])
     diags = np.array([[d.x_e, d.y_e, d.psi_e, d.z_u, d.z_v, d.z_r, d.v4, float(d.saturated)]
                       if d is not None else nan8 for d in (diag.get(k) for k in keys)])
     custom = bag_metadata(bag)
     scenario = yaml.safe_load(custom['scenario']) if 'scenario' in custom else {}
-    stamps = {t: np.array([ts for ts, _ in v]) * 1e-9 for t, v in msgs.items()}
-    return Run(bag, scenario, np.array(keys) * 1e-9, state, refs, cmds, diags, stamps)
+    # t = 0 is reference sample 0: sim time 0 in a SIL run, the vessel's start in an external one
+    first = ref[int(ref_keys[0])]
+    period = float(np.median(np.diff(ref_keys))) if len(ref_keys) > 1 else 0.0
+    origin = int(ref_keys[0]) - int(round(first.step * period))
+    stamps = {t: (np.array([ts for ts, _ in v], dtype=np.int64) - origin) * 1e-9
+              for t, v in msgs.items()}
+    return Run(bag, scenario, (np.array(keys, dtype=np.int64) - origin) * 1e-9, state, refs,
+               cmds, diags, stamps)
 
 
 def topic_stats(times: np.ndarray) -> dict:

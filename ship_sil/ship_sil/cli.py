@@ -1,7 +1,7 @@
 """Command line of scripts/run_sil.py: run a scenario through the SIL and record it.
 
-Exit codes: 0 success, 1 a node failed or the run stalled, 2 bad arguments or scenario,
-130 interrupted (Ctrl-C), 143 terminated (SIGTERM).
+Exit codes: 0 success, 1 a node failed, the run stalled or no external vessel answered, 2 bad
+arguments or scenario, 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).
 """
 
 import argparse
@@ -41,6 +41,14 @@ def parse_args(argv):
     p.add_argument('--overwrite', action='store_true', help='replace an existing --out')
     p.add_argument('--realtime', action='store_true',
                    help='pace sim time to the wall clock (no lockstep)')
+    p.add_argument('--plant', default='sim', metavar='sim|external|CMD',
+                   help='sim: the simulated plant (default). external: no plant; run on the wall '
+                        'clock against a vessel driver already publishing odometry in this ROS '
+                        'domain. CMD: start this driver command line as the plant (wall clock); '
+                        'it may use {python}, {namespace}, {scenario} (resolved scenario YAML), '
+                        '{control_rate}. See docs/vessel_interface.md')
+    p.add_argument('--vessel-timeout', type=float, default=30.0, metavar='S',
+                   help='external vessel: how long to wait for its odometry (default 30 s)')
     p.add_argument('--no-record', action='store_true', help='do not record a bag')
     p.add_argument('--namespace', default='/ship', help='ROS namespace of the run (/ship)')
     p.add_argument('--log-level', default='info', choices=LOG_LEVELS,
@@ -74,6 +82,12 @@ def resolve(args):
     if not args.namespace.startswith('/') or ' ' in args.namespace:
         raise UsageError(f'--namespace: must be an absolute ROS namespace like /ship, '
                          f'got {args.namespace!r}')
+    if args.plant != 'sim' and args.realtime:
+        raise UsageError('--realtime: an external vessel always runs on the wall clock; drop '
+                         '--realtime or use --plant sim')
+    if not (math.isfinite(args.vessel_timeout) and args.vessel_timeout > 0):
+        raise UsageError(f'--vessel-timeout: must be a positive number of seconds, got '
+                         f'{args.vessel_timeout:g}')
     if args.no_record:
         return scenario, None
     if args.out is None:
@@ -84,6 +98,31 @@ def resolve(args):
     if bag.exists() and not args.overwrite:
         raise UsageError(f'--out: {bag} exists; choose another directory or add --overwrite')
     return scenario, bag
+
+
+def mode_of(args) -> str:
+    """Return the run's time base: lockstep, realtime or external (see ship_sil.launch)."""
+    if args.plant != 'sim':
+        return 'external'
+    return 'realtime' if args.realtime else 'lockstep'
+
+
+def plant_command(args, scenario, scenario_file: Path) -> list:
+    """Return the argv of --plant CMD with its placeholders filled, or None for sim/external."""
+    import shlex
+    if args.plant in ('sim', 'external'):
+        return None
+    values = {'python': sys.executable, 'namespace': args.namespace,
+              'scenario': str(scenario_file), 'control_rate': f'{scenario.control_rate:g}'}
+    try:
+        argv = [part.format(**values) for part in shlex.split(args.plant)]
+    except (ValueError, KeyError, IndexError) as exc:
+        raise UsageError(f'--plant: cannot use {args.plant!r} as a command ({exc}); known '
+                         f'placeholders: {", ".join("{" + k + "}" for k in values)}') from None
+    if not argv or shutil.which(argv[0]) is None:
+        raise UsageError(f'--plant: {argv[0] if argv else "(empty)"!r} is neither sim, external '
+                         f'nor an executable command')
+    return argv
 
 
 def create_bag_dir(bag: Path, overwrite: bool) -> None:
@@ -122,33 +161,49 @@ def run(args) -> int:
         raise Terminated
 
     signal.signal(signal.SIGTERM, on_term)
+    mode = mode_of(args)
+    tmp = tempfile.TemporaryDirectory(prefix='ship-sil-run-')
+    scenario_file = Path(tmp.name) / 'scenario.yaml'
     try:
         scenario, bag = resolve(args)
+        scenario_file.write_text(yaml.safe_dump(scenario.to_dict(), sort_keys=False))
+        command = plant_command(args, scenario, scenario_file)
+        if mode == 'external' and command is None:
+            if not wait_for_vessel(args.namespace, args.vessel_timeout):
+                return 1
         if bag is not None:
             create_bag_dir(bag, args.overwrite)
     except (ConfigError, UsageError) as exc:
         print(f'run_sil: {exc}', file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        return 130
     custom = {
-        'scenario': yaml.safe_dump(scenario.to_dict(), sort_keys=False),
+        'scenario': scenario_file.read_text(),
         'revision': software_revision(ROOT),
         'command_line': ' '.join(['scripts/run_sil.py', *sys.argv[1:]]),
-        'mode': 'realtime' if args.realtime else 'lockstep',
+        'mode': mode,
+        'plant': args.plant,
     }
-    params = node_parameters(scenario, bag is not None, args.realtime, bag, custom,
+    params = node_parameters(scenario, bag is not None, mode, bag, custom,
                              args.report_timing)
-    env = environment()
+    # A simulated run gets a ROS domain of its own; an external vessel is found in the
+    # caller's domain, and a driver started as the plant in the run's own.
+    env = environment(isolate=args.plant != 'external')
     env['SHIP_SIL_EXECUTOR'] = args.executor
     if args.profile:
         args.profile.mkdir(parents=True, exist_ok=True)
         env['SHIP_SIL_PROFILE'] = str(args.profile.resolve())
     run_name = bag.name if bag else f'norecord_{os.getpid()}'
     sil = SilRun(params, env, args.namespace, ROOT / 'log' / 'runs' / run_name, args.log_level,
-                 start_order=args.start_order, start_delay=args.start_delay)
+                 start_order=args.start_order, start_delay=args.start_delay,
+                 plant_command=command)
     tty = sys.stdout.isatty()
+    plant = {'sim': 'simulated plant', 'external': 'external vessel'}.get(
+        args.plant, f'plant command {" ".join(command or [])}')
     print(f'run_sil: scenario {scenario.name}, {scenario.duration:g} s at '
-          f'{scenario.control_rate:g} Hz, {custom["mode"]}, {args.executor} executor, ROS domain '
-          f'{env["ROS_DOMAIN_ID"]}'
+          f'{scenario.control_rate:g} Hz, {mode}, {plant}, {args.executor} executor, ROS domain '
+          f'{env.get("ROS_DOMAIN_ID") or "0 (default)"}'
           f', namespace {args.namespace}; bag: {bag or "none (--no-record)"}', flush=True)
     t0 = time.monotonic()
     code, wall = 0, 0.0
@@ -183,6 +238,7 @@ def run(args) -> int:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # let the shut-down finish
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         sil.stop()
+        tmp.cleanup()
     if tty:
         sys.stdout.write('\n')
     if bag is not None:
@@ -199,8 +255,24 @@ def run(args) -> int:
         phases = {'bring_up': final['first_message'] - t0,
                   'stepping': final['last_message'] - final['first_message'],
                   'shut_down': t_end - final['last_message'], 'total': t_end - t0}
-    summary(scenario, bag, final.get('final'), phases, sil.reports())
+    summary(scenario, bag, final.get('final'), phases, sil.reports(), mode)
     return 0
+
+
+def wait_for_vessel(namespace: str, timeout: float) -> bool:
+    """--plant external: wait until a driver publishes odometry; say so in one line if none."""
+    from ship_sil.launch import wait_for_publisher
+    from ship_plant.ros_interface import TOPIC_ODOM
+    topic = f'{namespace.rstrip("/")}/{TOPIC_ODOM}'
+    domain = os.environ.get('ROS_DOMAIN_ID') or '0 (default)'
+    print(f'run_sil: waiting up to {timeout:g} s for a vessel driver publishing {topic} in ROS '
+          f'domain {domain}', flush=True)
+    if wait_for_publisher(topic, timeout):
+        return True
+    print(f'run_sil: no vessel driver: nothing published {topic} in ROS domain {domain} within '
+          f'{timeout:g} s; start the driver first (docs/vessel_interface.md), or use --plant CMD '
+          f'to have run_sil start it', file=sys.stderr)
+    return False
 
 
 def finish_bag(bag: Path, sil, code: int) -> None:
@@ -229,7 +301,7 @@ def finish_bag(bag: Path, sil, code: int) -> None:
         shutil.rmtree(work, ignore_errors=True)
 
 
-def summary(scenario, bag, counts, phases, reports) -> None:
+def summary(scenario, bag, counts, phases, reports, mode='lockstep') -> None:
     """Print the run's outcome from its bag and the nodes' reports."""
     steps = scenario.steps
     stepping = phases['stepping']
@@ -237,9 +309,13 @@ def summary(scenario, bag, counts, phases, reports) -> None:
     if 'bring_up' in phases:
         split = (f' (bring-up {phases["bring_up"]:.2f} s, shut-down and bag '
                  f'{phases["shut_down"]:.2f} s)')
-    print(f'run_sil: done: {scenario.duration:g} s simulated; stepping took {stepping:.2f} s '
-          f'({scenario.duration / stepping:.1f}x real time, {stepping / steps * 1e3:.3f} ms per '
-          f'step); {phases["total"]:.2f} s in all{split}')
+    if mode == 'external':
+        print(f'run_sil: done: {scenario.duration:g} s of reference tracked on the wall clock; '
+              f'{phases["total"]:.2f} s in all')
+    else:
+        print(f'run_sil: done: {scenario.duration:g} s simulated; stepping took {stepping:.2f} '
+              f's ({scenario.duration / stepping:.1f}x real time, {stepping / steps * 1e3:.3f} '
+              f'ms per step); {phases["total"]:.2f} s in all{split}')
     for w in reports['warnings']:
         print(f'  {w}')
     for what, t in reports['timing'].items():
@@ -251,8 +327,9 @@ def summary(scenario, bag, counts, phases, reports) -> None:
     print(f'  bag: {bag}')
     published = reports['published']
     for topic, n in sorted((counts or {}).items()):
-        print(f'  {topic:<32} {n:7d} messages recorded, {published.get(topic, "?")} published '
-              f'(expected {steps})')
+        expected = f' (expected {steps})' if mode != 'external' else ''
+        print(f'  {topic:<32} {n:7d} messages recorded, {published.get(topic, "?")} published'
+              f'{expected}')
     s = tracking_summary(bag)
     print(f'  position error < 0.1 m from t = {s["position_settling_s"]:.2f} s, heading '
           f'error < 0.05 rad from t = {s["heading_settling_s"]:.2f} s')

@@ -8,6 +8,7 @@ are acknowledged), then the recorder is stopped and finalises the bag.
 """
 
 import json
+import os
 from pathlib import Path
 import signal
 import subprocess
@@ -17,7 +18,8 @@ import threading
 import time
 
 from ship_plant.ros_interface import (parameter_overrides, TOPIC_CLOCK, TOPIC_COMMAND,
-                                      TOPIC_DIAGNOSTICS, TOPIC_ODOM, TOPIC_REFERENCE)
+                                      TOPIC_DIAGNOSTICS, TOPIC_NMEA_STATUS, TOPIC_ODOM,
+                                      TOPIC_REFERENCE)
 from ship_sil.scenario import Scenario
 import yaml
 
@@ -34,16 +36,28 @@ RECORDED = (
     (TOPIC_DIAGNOSTICS, 'ship_interfaces/msg/ControllerDiagnostics'),
     (TOPIC_CLOCK, 'rosgraph_msgs/msg/Clock'),
 )
+#: Recorded in external mode too: the NMEA driver's counters (an empty channel with other
+#: drivers).
+RECORDED_EXTERNAL = ((TOPIC_NMEA_STATUS, 'diagnostic_msgs/msg/DiagnosticArray'),)
 #: /clock subscriptions per node: rclpy's time source (use_sim_time) makes one in every node
 #: but the plant; the planner and the recorder add their own.
 CLOCK_SUBSCRIPTIONS = {'planner': 2, 'controller': 1, 'recorder': 2}
+#: Time bases of a run: the simulated plant in lockstep or paced to the wall clock, or an
+#: external vessel (a driver publishing odometry) on the wall clock.
+MODES = ('lockstep', 'realtime', 'external')
 
 
-def node_parameters(s: Scenario, record: bool, realtime: bool, bag: Path = None,
+def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path = None,
                     custom_data: dict = None, report_timing: bool = False) -> dict:
-    """Return {node: {parameter: value}} for a run of scenario s."""
+    """Return {node: {parameter: value}} for a run of scenario s in mode (one of MODES).
+
+    In external mode there is no simulated plant and no /clock: the other nodes run on the
+    wall clock (use_sim_time false) against whatever driver publishes odometry.
+    """
+    if mode not in MODES:
+        raise ValueError(f'mode must be one of {MODES}, got {mode!r}')
     rec = 1 if record else 0
-    mode = 'realtime' if realtime else 'lockstep'
+    sim_time = mode != 'external'
     common = {'control_rate': s.control_rate, 'duration': s.duration}
     params = {
         'plant': {
@@ -58,24 +72,28 @@ def node_parameters(s: Scenario, record: bool, realtime: bool, bag: Path = None,
             **parameter_overrides('limits.', s.limits),
         },
         'planner': {
-            **common, 'substeps': s.planner_substeps, 'use_sim_time': True,
+            **common, 'substeps': s.planner_substeps, 'use_sim_time': sim_time, 'mode': mode,
             'reference_subscribers': 1 + rec,
             **parameter_overrides('model.', s.model),
             **parameter_overrides('path.', s.path),
             **parameter_overrides('reference_initial.', s.reference_initial),
         },
         'controller': {
-            **common, 'mode': mode, 'use_sim_time': True, 'report_timing': report_timing,
+            **common, 'mode': mode, 'use_sim_time': sim_time, 'report_timing': report_timing,
             'command_subscribers': 1 + rec, 'diagnostics_subscribers': rec,
             **parameter_overrides('model.', s.model),
             **parameter_overrides('gains.', s.gains),
             **parameter_overrides('limits.', s.limits),
         },
     }
+    if not sim_time:
+        del params['plant']
     if record:
+        topics = RECORDED if sim_time else \
+            [t for t in RECORDED if t[0] != TOPIC_CLOCK] + list(RECORDED_EXTERNAL)
         params['recorder'] = {
-            'use_sim_time': True,
-            'topics': [f'{name}|{tp}' for name, tp in RECORDED],
+            'use_sim_time': sim_time,
+            'topics': [f'{name}|{tp}' for name, tp in topics],
             'output': str(bag),
             'custom_data': json.dumps(custom_data or {}),
         }
@@ -108,8 +126,14 @@ class SilRun:
 
     def __init__(self, params: dict, env: dict, namespace: str, log_dir: Path,
                  log_level: str = 'info', start_order: str = 'recorder,planner,controller,plant',
-                 start_delay: float = 0.0):
-        self.params = params
+                 start_delay: float = 0.0, plant_command: list = None):
+        """Prepare a run; plant_command (argv) replaces the simulated plant by a driver."""
+        self.params = dict(params)
+        self.plant_command = plant_command
+        if plant_command:
+            self.params['plant'] = {}
+        #: Processes that run until they are stopped; one that exits by itself fails the run.
+        self.services = {'recorder'} | ({'plant'} if plant_command else set())
         self.env = env
         self.namespace = namespace
         self.log_dir = Path(log_dir)
@@ -121,7 +145,7 @@ class SilRun:
         order = [n.strip() for n in start_order.split(',') if n.strip()]
         if sorted(order) != sorted(MODULES):
             raise ValueError(f'start order must name each of {", ".join(MODULES)} once')
-        self.order = [n for n in order if n in params]
+        self.order = [n for n in order if n in self.params]
         self.start_delay = start_delay
         self._tmp = tempfile.TemporaryDirectory(prefix='ship-sil-params-')
 
@@ -132,6 +156,8 @@ class SilRun:
         cmd = [sys.executable, '-m', MODULES[name], '--ros-args', '-r',
                f'__ns:={self.namespace}', '--params-file', str(pfile),
                '--log-level', self.log_level]
+        if name == 'plant' and self.plant_command:
+            cmd = self.plant_command
         proc = subprocess.Popen(cmd, env=self.env, stdout=stdout or self.logs[name],
                                 stderr=self.logs[name], text=True)
         self.procs[name] = proc
@@ -174,18 +200,18 @@ class SilRun:
                 time.sleep(0.01)
 
     def loop_nodes(self) -> list:
-        """Return the names of the nodes that run the loop (all but the recorder)."""
-        return [n for n in self.procs if n != 'recorder']
+        """Return the names of the nodes that finish by themselves (not the services)."""
+        return [n for n in self.procs if n not in self.services]
 
     def poll(self):
         """Return None while running, True when the loop finished, or raise RunFailed.
 
-        A loop node that exits with an error, or a recorder that exits at all before it is
-        told to, fails the run.
+        A loop node that exits with an error, or a service (the recorder, a driver started as
+        the plant) that exits at all before it is told to, fails the run.
         """
         for name, proc in self.procs.items():
             rc = proc.poll()
-            if rc not in (None, 0) or (name == 'recorder' and rc is not None):
+            if rc not in (None, 0) or (name in self.services and rc is not None):
                 raise RunFailed(f'{name} (pid {proc.pid}) exited with {describe_exit(rc)} '
                                 f'({self.tail(name)})')
         if all(self.procs[n].poll() == 0 for n in self.loop_nodes()):
@@ -238,6 +264,30 @@ class SilRun:
         self._tmp.cleanup()
 
 
+def wait_for_publisher(topic: str, timeout: float) -> bool:
+    """Return True once something publishes topic in this process's ROS domain (False: timeout).
+
+    run_sil.py asks this before an external-vessel run, so that a missing driver is one clear
+    line and no bag, not a failed run.
+    """
+    import rclpy
+    from rclpy.context import Context
+    ctx = Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node('run_sil_vessel_probe', context=ctx,
+                             start_parameter_services=False, enable_rosout=False)
+    try:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if node.count_publishers(topic) > 0:
+                return True
+            time.sleep(0.05)
+        return False
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+
+
 def describe_exit(rc: int) -> str:
     """Return 'code 1' or 'signal SIGKILL' for a Popen return code."""
     if rc < 0:
@@ -258,10 +308,13 @@ def software_revision(root: Path) -> str:
         return 'unknown'
 
 
-def environment(base: dict = None) -> dict:
-    """Return the environment of a run's processes (isolated domain, unbuffered output)."""
+def environment(base: dict = None, isolate: bool = True) -> dict:
+    """Return the environment of a run's processes (isolated domain, unbuffered output).
+
+    isolate=False keeps the caller's ROS domain and discovery range (an external vessel).
+    """
     from ship_sil.isolation import isolated_env
-    env = isolated_env(base)
+    env = isolated_env(base) if isolate else dict(os.environ if base is None else base)
     env['PYTHONUNBUFFERED'] = '1'
     env.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
     return env

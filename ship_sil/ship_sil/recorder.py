@@ -8,7 +8,8 @@ bag's log times do not depend on scheduling.
 
 It stops on SIGINT or SIGTERM: it first takes every message still queued, then finishes
 the MCAP file and writes metadata.yaml. While it runs it prints one JSON line about twice a
-second on stdout (sim time, messages, position error) for run_sil.py's progress display,
+second on stdout (sim time, or the time since the first reference when there is no /clock;
+messages; position error) for run_sil.py's progress display,
 and a final ``{"final": {topic: count}, "first_message": t, "last_message": t}`` line, with
 the CLOCK_MONOTONIC times of the first and last message (run_sil.py reports bring-up,
 stepping and shut-down from them).
@@ -26,7 +27,8 @@ import rclpy
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
-from ship_plant.ros_interface import declare_simple, make_executor, QOS_DATA, TOPIC_DIAGNOSTICS
+from ship_plant.ros_interface import (declare_simple, make_executor, QOS_DATA,
+                                      TOPIC_DIAGNOSTICS, TOPIC_REFERENCE)
 
 from ship_sil.bag import BagWriter, qos_dicts
 
@@ -53,7 +55,9 @@ class RecorderNode(Node):
         self.writer = BagWriter(output, self.custom)
         self.entries = []  # [subscription, type, channel id or None, count]
         self.diag_raw = None
-        self.clock_ns = 0
+        self.clock_ns = None
+        self.origin_ns = None  # stamp of the first reference: t = 0 of a run without /clock
+        self.diag_ns = 0
         for entry in topics:
             name, _, type_name = entry.partition('|')
             cls = message_class(type_name)
@@ -87,10 +91,19 @@ class RecorderNode(Node):
             self.clock_ns = ns
         elif entry[0].topic_name.endswith('/' + TOPIC_DIAGNOSTICS):
             self.diag_raw = data
+            self.diag_ns = ns
+        elif self.origin_ns is None and entry[0].topic_name.endswith('/' + TOPIC_REFERENCE):
+            self.origin_ns = ns
 
     def progress(self) -> dict:
         """Return what the progress display shows."""
-        out = {'t': self.clock_ns * 1e-9, 'n': self.total}
+        if self.clock_ns is not None:
+            t = self.clock_ns * 1e-9
+        elif self.origin_ns is not None:  # external vessel: time since the reference began
+            t = max(0.0, (self.diag_ns - self.origin_ns) * 1e-9)
+        else:
+            t = 0.0
+        out = {'t': t, 'n': self.total}
         if self.diag_raw is not None:
             from ship_interfaces.msg import ControllerDiagnostics
             d = deserialize_message(self.diag_raw, ControllerDiagnostics)
@@ -125,9 +138,11 @@ def main(args=None) -> int:
                 last = time.monotonic()
                 node.writer.flush()
                 print(json.dumps(node.progress()), flush=True)
-        # Take what is still queued: stop once three passes in a row bring nothing new.
+        # Take what is still queued: stop once three passes in a row bring nothing new. A live
+        # publisher that never stops (an external vessel's driver) ends it after 3 s instead.
         quiet, seen = 0, -1
-        while quiet < 3:
+        drain_end = time.monotonic() + 3.0
+        while quiet < 3 and time.monotonic() < drain_end:
             executor.spin_once(timeout_sec=0.02)
             quiet = quiet + 1 if node.total == seen else 0
             seen = node.total

@@ -107,7 +107,8 @@ def compare(recorded: dict, got: dict) -> dict:
     types = {TOPIC_COMMAND: WrenchStamped, TOPIC_DIAGNOSTICS: ControllerDiagnostics}
     report = {}
     for topic, fields in FIELDS.items():
-        rec = dict(recorded.get(topic, []))
+        answered = {ns for ns, _ in recorded.get(TOPIC_ODOM, [])}
+        rec = {ns: raw for ns, raw in recorded.get(topic, []) if ns in answered}
         if not rec:
             continue
         compared = identical = 0
@@ -147,8 +148,12 @@ def run(args) -> int:
     if not recording[TOPIC_ODOM]:
         print(f'resim: {bag}: no odometry recorded', file=sys.stderr)
         return 2
-    mode = custom.get('mode', 'lockstep')
-    params = node_parameters(scenario, False, mode == 'realtime')['controller']
+    # A bag of an external vessel is replayed like a realtime one: odometry is paired with the
+    # newest reference not later than it. The node clock is sim time that never advances (no
+    # /clock here), so the watchdog stays quiet; its recorded zero commands answer no
+    # odometry and are not compared.
+    mode = 'lockstep' if custom.get('mode', 'lockstep') == 'lockstep' else 'realtime'
+    params = node_parameters(scenario, False, mode)['controller']
     params.update(command_subscribers=1, diagnostics_subscribers=1,
                   duration=0.0 if mode == 'realtime' else scenario.duration)
     env = environment()

@@ -5,8 +5,9 @@ and the reference's initial velocities, the ship's initial state, the disturbanc
 limits, the control rate, integration substeps and the duration. Every node of a run takes
 its parameters from the same resolved scenario, and the bag stores it.
 
-Built-in scenarios: ``paper`` (the paper's sinusoid (65), no disturbance, 450 s, 50 Hz) and
-``paper_drag`` (the same with the paper's drag 0.05u, 0.05v). A YAML file may name a built-in
+Built-in scenarios: ``paper`` (the paper's sinusoid (65), no disturbance, 450 s, 50 Hz),
+``paper_drag`` (the same with the paper's drag 0.05u, 0.05v) and ``paper_short`` (60 s from
+rest near the path's start, for external vessels). A YAML file may name a built-in
 as ``base:`` and override any subset of keys.
 """
 
@@ -81,6 +82,12 @@ BUILTIN = {
     'paper': PAPER,
     'paper_drag': PAPER.with_(name='paper_drag', disturbance=Disturbance(drag_u=0.05,
                                                                          drag_v=0.05)),
+    # The paper's path for 60 s, starting at rest 0.5 m to the side of its start with the
+    # reference's heading: a ship that waits for its reference stays where it is, so this is
+    # the scenario for external vessels (the emulator's default). Offline at 50 Hz the
+    # position error is below 0.1 m from 11.1 s and 0.05 m from 16.0 s.
+    'paper_short': PAPER.with_(name='paper_short', duration=60.0,
+                               initial_state=ShipState(x=0.0, y=0.5, psi=1.37)),
 }
 
 

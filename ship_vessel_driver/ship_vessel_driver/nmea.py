@@ -25,6 +25,11 @@ newest command and goes to zero thrust when none has come for its timeout.
 Conventions: NMEA headings and courses are clockwise from true north; :func:`enu_yaw` turns
 them into ROS yaw (counter-clockwise from east). Positions become local ENU metres around a
 datum with :class:`LocalFrame`.
+
+The writers (:func:`gga`, :func:`rmc`, :func:`hdt`, :func:`vtg`, :func:`rot`) produce the same
+sentences a GNSS compass sends; the vessel emulator uses them, and the parser reads them back.
+Their resolution: 1e-7 arc minutes of position (about 0.2 mm), 0.001 deg of heading and
+course, 0.001 kn of speed, 0.01 deg/min of rate of turn.
 """
 
 from dataclasses import dataclass, field
@@ -34,6 +39,9 @@ from typing import Optional
 KNOT = 1852.0 / 3600.0  # [m/s]
 WGS84_A = 6378137.0  # semi-major axis [m]
 WGS84_E2 = 6.69437999014e-3  # first eccentricity squared
+#: Datum of the local frame when none is configured (Trondheim harbour basin), shared by the
+#: driver and the emulator so that the two agree out of the box.
+DEFAULT_DATUM = (63.4380, 10.3990)
 
 
 class NmeaError(ValueError):
@@ -304,6 +312,11 @@ class LocalFrame:
         return (math.radians(dlon) * self.r_east,
                 math.radians(lat_deg - self.lat0) * self.r_north)
 
+    def to_geodetic(self, x: float, y: float) -> tuple:
+        """Return (latitude, longitude) [deg] of local (x east, y north) [m] (to_local inverse)."""
+        lon = self.lon0 + math.degrees(x / self.r_east)
+        return self.lat0 + math.degrees(y / self.r_north), (lon + 180.0) % 360.0 - 180.0
+
 
 def enu_yaw(heading_deg: float) -> float:
     """Return the ROS yaw [rad] (counter-clockwise from east) of a heading clockwise from north."""
@@ -319,3 +332,67 @@ def body_velocity(sog_mps: float, cog_deg: float, heading_deg: float) -> tuple:
 def yaw_rate(rate_deg_per_min: float) -> float:
     """Return r [rad/s] (counter-clockwise positive) of an NMEA rate of turn."""
     return -math.radians(rate_deg_per_min) / 60.0
+
+
+# ---- Writers (what a GNSS compass sends) ---------------------------------------------------
+
+def _utc(time_s: float) -> str:
+    cs = int(round(time_s * 100.0)) % 8_640_000  # hundredths of a second since midnight
+    return f'{cs // 360000:02d}{cs // 6000 % 60:02d}{cs // 100 % 60:02d}.{cs % 100:02d}'
+
+
+def _coordinate(value: float, deg_digits: int, pos: str, neg: str) -> tuple:
+    minutes = round(abs(value) * 60.0, 7)  # round first, so that 59.99999999 never prints as 60
+    deg = int(minutes // 60)
+    return f'{deg:0{deg_digits}d}{minutes - 60 * deg:010.7f}', pos if value >= 0 else neg
+
+
+def _position_fields(lat_deg, lon_deg) -> str:
+    if lat_deg is None:
+        return ',,,'
+    return ','.join((*_coordinate(lat_deg, 2, 'N', 'S'), *_coordinate(lon_deg, 3, 'E', 'W')))
+
+
+def gga(time_s: float, lat_deg: Optional[float], lon_deg: Optional[float], talker: str = 'GP',
+        quality: int = 4, satellites: int = 14) -> str:
+    """Return a GGA fix; lat_deg None (or quality 0) writes a no-fix sentence (a dropout)."""
+    if lat_deg is None or quality == 0:
+        return sentence(f'{talker}GGA,{_utc(time_s)},,,,,0,00,,,M,,M,,')
+    return sentence(f'{talker}GGA,{_utc(time_s)},{_position_fields(lat_deg, lon_deg)},'
+                    f'{quality},{satellites:02d},0.6,0.0,M,0.0,M,,')
+
+
+def rmc(time_s: float, date: str, lat_deg: Optional[float], lon_deg: Optional[float],
+        sog_mps: float, cog_deg: Optional[float], talker: str = 'GP') -> str:
+    """Return an RMC sentence (date as ddmmyy); lat_deg None writes a void (V) one."""
+    if lat_deg is None:
+        return sentence(f'{talker}RMC,{_utc(time_s)},V,,,,,,,{date},,,N')
+    course = '' if cog_deg is None else f'{cog_deg % 360.0:.3f}'
+    return sentence(f'{talker}RMC,{_utc(time_s)},A,{_position_fields(lat_deg, lon_deg)},'
+                    f'{sog_mps / KNOT:.3f},{course},{date},,,D')
+
+
+def hdt(heading_deg: float, talker: str = 'HE') -> str:
+    """Return an HDT true heading sentence."""
+    return sentence(f'{talker}HDT,{heading_deg % 360.0:.3f},T')
+
+
+def vtg(cog_deg: Optional[float], sog_mps: float, talker: str = 'GP') -> str:
+    """Return a VTG sentence (course empty when None, e.g. at rest)."""
+    course = '' if cog_deg is None else f'{cog_deg % 360.0:.3f}'
+    return sentence(f'{talker}VTG,{course},T,,M,{sog_mps / KNOT:.3f},N,{sog_mps * 3.6:.3f},K,D')
+
+
+def rot(rate_deg_per_min: float, talker: str = 'HE') -> str:
+    """Return a ROT sentence (deg/min, negative to port)."""
+    return sentence(f'{talker}ROT,{rate_deg_per_min:.2f},A')
+
+
+def heading_of(yaw: float) -> float:
+    """Return the NMEA heading [deg, clockwise from north] of a ROS yaw [rad] (enu_yaw inverse)."""
+    return (90.0 - math.degrees(yaw)) % 360.0
+
+
+def rate_of_turn(r: float) -> float:
+    """Return the NMEA rate of turn [deg/min, positive to starboard] of r [rad/s]."""
+    return -math.degrees(r) * 60.0

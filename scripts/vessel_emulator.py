@@ -1,0 +1,16 @@
+#!/usr/bin/env python3
+"""Run the vessel emulator (a ship behind NMEA 0183 over UDP): python scripts/vessel_emulator.py.
+
+--help lists the options; see ship_vessel_driver/ship_vessel_driver/emulator.py.
+"""
+
+from pathlib import Path
+import sys
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _env  # noqa: E402
+
+if __name__ == '__main__':
+    _env.ensure()
+    from ship_vessel_driver.emulator import main  # noqa: E402
+    sys.exit(main(sys.argv[1:]))
