@@ -135,6 +135,12 @@ def test_external_vessel_tracks_the_path_like_the_simulation(vessel_env, tmp_pat
     status = bag['/ship/nmea/status'][-1][1].status[0]
     values = {kv.key: int(kv.value) for kv in status.values}
     assert values['accepted'] > 1000 and values['checksum'] == values['malformed'] == 0
+    # Replay works on a vessel's bag: the controller re-run on its data answers identically.
+    proc = subprocess.run([sys.executable, 'scripts/resim_controller.py', tmp_path / 'bag',
+                           '--fail-on-difference'], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0 and 'identical to the recording' in proc.stdout, \
+        proc.stdout + proc.stderr
 
 
 def test_watchdog_zeroes_commands_while_the_vessel_is_gone_and_recovers(vessel_env, tmp_path):

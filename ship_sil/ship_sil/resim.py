@@ -206,12 +206,21 @@ def _drive(node, executor, recording, proc, namespace):
             raise RuntimeError('the controller did not come up within 30 s')
         executor.spin_once(timeout_sec=0.01)
     refs = recording[TOPIC_REFERENCE]
+    # Odometry the recorded controller did not answer (an external vessel's, before the
+    # reference began) is fed as well, but no command is awaited for it. References go out
+    # up to 1 s ahead, as the planner sends them: in realtime and external modes the
+    # controller pairs odometry with the newest reference not later than it, so its reference
+    # must be there first (odometry and reference are different topics, not ordered).
+    answered = {ns for ns, _ in recording[TOPIC_COMMAND]} & \
+        {ns for ns, _ in recording[TOPIC_ODOM]}
     i = 0
     for ns, raw in recording[TOPIC_ODOM]:
-        while i < len(refs) and refs[i][0] <= ns:
+        while i < len(refs) and refs[i][0] <= ns + 1_000_000_000:
             node.pub_ref.publish(refs[i][1])
             i += 1
         node.pub_odom.publish(raw)
+        if ns not in answered:
+            continue
         deadline = time.monotonic() + 10.0
         while ns not in node.got[TOPIC_COMMAND]:
             executor.spin_once(timeout_sec=0.1)
@@ -221,7 +230,7 @@ def _drive(node, executor, recording, proc, namespace):
                 raise RuntimeError(f'no command for the odometry stamped {ns * 1e-9:.3f} s')
     # The last diagnostics may trail their command.
     deadline = time.monotonic() + 5.0
-    while len(node.got[TOPIC_DIAGNOSTICS]) < len(recording[TOPIC_ODOM]) and \
+    while not answered <= node.got[TOPIC_DIAGNOSTICS].keys() and \
             time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)
 
