@@ -186,6 +186,9 @@ class ControllerNode(Node):
         self.timing.add(time.perf_counter() - self.t_odom)
         self.pub_diag.publish(diagnostics_msg(c, step, ns, self.diag_msg))
         self.published += 1
+        if len(self.refs) > 1000:  # references of odometry samples that were lost
+            for old in [t for t in self.refs if t < ns]:
+                del self.refs[old]
         if self.watchdog is not None:
             self.get_logger().info(f'tracking resumed after {self.watchdog_zero} zero commands')
             self.watchdog = None

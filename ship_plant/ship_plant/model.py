@@ -47,6 +47,29 @@ class ShipParams:
         validate(self)
 
 
+@dataclass(frozen=True)
+class ModelMismatch:
+    """How far the plant's true parameters are from the model the planner and controller use.
+
+    Each field is a percentage: the plant's m11 is model.m11 * (1 + m11 / 100), and so on.
+    """
+
+    m11: float = param(0.0, 'error of m11', '%', gt=-90.0, le=900.0)
+    m22: float = param(0.0, 'error of m22', '%', gt=-90.0, le=900.0)
+    m33: float = param(0.0, 'error of m33', '%', gt=-90.0, le=900.0)
+    d11: float = param(0.0, 'error of d11', '%', gt=-90.0, le=900.0)
+    d22: float = param(0.0, 'error of d22', '%', gt=-90.0, le=900.0)
+    d33: float = param(0.0, 'error of d33', '%', gt=-90.0, le=900.0)
+
+    def __post_init__(self):
+        validate(self)
+
+    def apply(self, p: ShipParams) -> ShipParams:
+        """Return the true parameters of a plant whose nominal model is p."""
+        return ShipParams(**{name: getattr(p, name) * (1.0 + getattr(self, name) / 100.0)
+                             for name in ('m11', 'm22', 'm33', 'd11', 'd22', 'd33')})
+
+
 def accelerations(p: ShipParams, u: float, v: float, r: float,
                   tau_u: float, tau_r: float, f_v: float = 0.0) -> tuple:
     """Return (u_dot, v_dot, r_dot) of eq. (4) for body velocities (u, v, r) and inputs.

@@ -15,15 +15,44 @@ Disturbances (all optional, all zero by default):
   and nu_dot = nu_r_dot + nu_c_dot with nu_c_dot = (r v_c + (R^T V_c_dot)_1,
   -r u_c + (R^T V_c_dot)_2, 0). The kinematics use the velocity over ground nu.
 * a constant body-frame force (force_x, force_y) [N] and yaw moment moment_z [N m].
+* random variation of the current: a first-order Gauss-Markov process on each odom-frame
+  component (``current.variation``), sampled by :mod:`ship_plant.environment`;
+* wind (:class:`Wind`): mean speed plus Gauss-Markov gusts, blowing towards ``direction``. The
+  relative wind in base_link is (u_w, v_w) = R(psi)^T V_w - (u, v), V = |(u_w, v_w)|, and
+  the wind load is X = c_x V u_w, Y = c_y V v_w, N = 2 c_n u_w v_w (the classic
+  V^2 cos(g), V^2 sin(g), V^2 sin(2 g) shapes of the relative wind angle g);
+* a slowly varying wave-drift force (:class:`WaveDrift`): mean magnitude plus a Gauss-Markov
+  variation, pushing towards ``direction`` in the odom frame (second-order drift forces of
+  irregular waves vary over tens of seconds).
 
-Actuator saturation, when limits are configured, clips the command before it is applied.
+The random processes are sampled once per control period and interpolated linearly inside
+it (so the current and its derivative in nu_c_dot stay consistent within a step); the same
+seed gives the same sample path (:class:`ship_plant.environment.Environment`).
+
+The actuators (:class:`ActuatorLimits`): a command is delayed by ``delay`` (a whole number of
+control periods; zero thrust before the first one arrives), clipped to the limits, then
+rate-limited (the applied force moves towards the command by at most ``tau_u_rate_max`` *
+period per step), and held for the period.
 """
 
+from collections import deque
 from dataclasses import dataclass
 import math
 
 from ship_plant.config import param, validate
 from ship_plant.model import accelerations, kinematics, ShipParams
+
+
+@dataclass(frozen=True)
+class GaussMarkov:
+    """A first-order Gauss-Markov process: x_dot = -x / tau + w, stationary std sigma."""
+
+    sigma: float = param(0.0, 'stationary standard deviation (0: off), in the unit of the '
+                         'quantity it varies', ge=0.0)
+    tau: float = param(60.0, 'correlation time', 's', gt=0.0)
+
+    def __post_init__(self):
+        validate(self)
 
 
 @dataclass(frozen=True)
@@ -36,6 +65,8 @@ class Current:
     amplitude: float = param(0.0, 'amplitude of the slow sinusoidal speed variation', 'm/s',
                              ge=0.0, le=10.0)
     period: float = param(600.0, 'period of the speed variation', 's', gt=0.0)
+    variation: GaussMarkov = param(GaussMarkov(), 'random variation of each odom-frame '
+                                   'component [m/s]')
 
     def __post_init__(self):
         validate(self)
@@ -43,7 +74,7 @@ class Current:
     @property
     def active(self) -> bool:
         """Tell whether there is any current at all."""
-        return self.speed != 0.0 or self.amplitude != 0.0
+        return self.speed != 0.0 or self.amplitude != 0.0 or self.variation.sigma != 0.0
 
     def at(self, t: float) -> tuple:
         """Return (Vx, Vy, Vx_dot, Vy_dot) in the odom frame at time t."""
@@ -52,6 +83,47 @@ class Current:
         speed_dot = self.amplitude * w * math.cos(w * t)
         c, s = math.cos(self.direction), math.sin(self.direction)
         return speed * c, speed * s, speed_dot * c, speed_dot * s
+
+
+@dataclass(frozen=True)
+class Wind:
+    """Wind over ground: speed (mean plus gusts) blowing towards direction."""
+
+    speed: float = param(0.0, 'mean wind speed', 'm/s', ge=0.0, le=100.0)
+    direction: float = param(0.0, 'direction the wind blows towards, from +x to +y', 'rad',
+                             ge=-2 * math.pi, le=2 * math.pi)
+    gust: GaussMarkov = param(GaussMarkov(tau=5.0), 'gusts: variation of the speed [m/s]')
+    c_x: float = param(0.04, 'surge load coefficient X = c_x V u_w', 'N s^2/m^2', ge=0.0)
+    c_y: float = param(0.08, 'sway load coefficient Y = c_y V v_w', 'N s^2/m^2', ge=0.0)
+    c_n: float = param(0.01, 'yaw load coefficient N = 2 c_n u_w v_w', 'N s^2/m', ge=-10.0,
+                       le=10.0)
+
+    def __post_init__(self):
+        validate(self)
+
+    @property
+    def active(self) -> bool:
+        """Tell whether there is any wind."""
+        return self.speed != 0.0 or self.gust.sigma != 0.0
+
+
+@dataclass(frozen=True)
+class WaveDrift:
+    """Slowly varying wave-drift force in the odom frame."""
+
+    force: float = param(0.0, 'mean drift force', 'N', ge=0.0)
+    direction: float = param(0.0, 'direction the force pushes towards, from +x to +y', 'rad',
+                             ge=-2 * math.pi, le=2 * math.pi)
+    variation: GaussMarkov = param(GaussMarkov(tau=30.0), 'slow variation of the magnitude '
+                                   '[N]')
+
+    def __post_init__(self):
+        validate(self)
+
+    @property
+    def active(self) -> bool:
+        """Tell whether there is any drift force."""
+        return self.force != 0.0 or self.variation.sigma != 0.0
 
 
 @dataclass(frozen=True)
@@ -66,6 +138,8 @@ class Disturbance:
     force_x: float = param(0.0, 'constant body-frame surge force', 'N')
     force_y: float = param(0.0, 'constant body-frame sway force', 'N')
     moment_z: float = param(0.0, 'constant yaw moment', 'N m')
+    wind: Wind = param(Wind(), 'wind')
+    wave_drift: WaveDrift = param(WaveDrift(), 'slowly varying wave-drift force')
 
     def __post_init__(self):
         validate(self)
@@ -73,12 +147,22 @@ class Disturbance:
 
 @dataclass(frozen=True)
 class ActuatorLimits:
-    """Symmetric actuator limits; infinity (the default) means unlimited."""
+    """The actuators: symmetric limits (infinity, the default: none), rate limits, delay.
+
+    The controller knows only the limits (it reports saturation); rate limits and the delay
+    act in the plant alone.
+    """
 
     tau_u_max: float = param(math.inf, 'largest surge force magnitude (.inf: unlimited)', 'N',
                              gt=0.0, allow_inf=True)
     tau_r_max: float = param(math.inf, 'largest yaw moment magnitude (.inf: unlimited)', 'N m',
                              gt=0.0, allow_inf=True)
+    tau_u_rate_max: float = param(math.inf, 'fastest change of the surge force (.inf: '
+                                  'unlimited)', 'N/s', gt=0.0, allow_inf=True)
+    tau_r_rate_max: float = param(math.inf, 'fastest change of the yaw moment (.inf: '
+                                  'unlimited)', 'N m/s', gt=0.0, allow_inf=True)
+    delay: float = param(0.0, 'command delay, a whole number of control periods', 's',
+                         ge=0.0, le=10.0)
 
     def __post_init__(self):
         validate(self)
@@ -95,23 +179,53 @@ class ActuatorLimits:
 
 
 def make_derivative(params: ShipParams, disturbance: Disturbance):
-    """Return f(t, state, tau_u, tau_r) -> state_dot for state (x, y, psi, u, v, r)."""
+    """Return f(t, state, tau_u, tau_r, seg) -> state_dot for state (x, y, psi, u, v, r).
+
+    seg is the environment's segment of the current step (None without random processes):
+    (t_k, current variation Vx, Vy and their rates, gust speed and rate, drift variation and
+    rate), see :meth:`ship_plant.environment.Environment.segment`.
+    """
     p, d = params, disturbance
     cur = d.current if d.current.active else None
+    wind = d.wind if d.wind.active else None
+    wave = d.wave_drift if d.wave_drift.active else None
     fx, fy, mz, du_drag, dv_drag = d.force_x, d.force_y, d.moment_z, d.drag_u, d.drag_v
-    cos, sin = math.cos, math.sin
+    cos, sin, hypot = math.cos, math.sin, math.hypot
+    if wind is not None:
+        wc, ws = cos(wind.direction), sin(wind.direction)
+    if wave is not None:
+        dc, ds = cos(wave.direction), sin(wave.direction)
 
-    def f(t, s, tau_u, tau_r):
+    def f(t, s, tau_u, tau_r, seg=None):
         _, _, psi, u, v, r = s
         c, sn = cos(psi), sin(psi)
+        bx, by, bn = fx, fy, mz
         if cur is None:
             ur, vr = u, v
         else:
             vx, vy, ax, ay = cur.at(t)
+            if seg is not None:
+                dt = t - seg[0]
+                vx += seg[1] + seg[3] * dt
+                vy += seg[2] + seg[4] * dt
+                ax += seg[3]
+                ay += seg[4]
             uc, vc = c * vx + sn * vy, -sn * vx + c * vy
             ur, vr = u - uc, v - vc
-        a_u, a_v, a_r = accelerations(p, ur, vr, r, tau_u + fx - du_drag * ur, tau_r + mz,
-                                      fy - dv_drag * vr)
+        if wind is not None:
+            speed = wind.speed + (seg[5] + seg[6] * (t - seg[0]) if seg is not None else 0.0)
+            uw = speed * (c * wc + sn * ws) - u
+            vw = speed * (-sn * wc + c * ws) - v
+            vrel = hypot(uw, vw)
+            bx += wind.c_x * vrel * uw
+            by += wind.c_y * vrel * vw
+            bn += 2.0 * wind.c_n * uw * vw
+        if wave is not None:
+            force = wave.force + (seg[7] + seg[8] * (t - seg[0]) if seg is not None else 0.0)
+            bx += force * (c * dc + sn * ds)
+            by += force * (-sn * dc + c * ds)
+        a_u, a_v, a_r = accelerations(p, ur, vr, r, tau_u + bx - du_drag * ur, tau_r + bn,
+                                      by - dv_drag * vr)
         if cur is not None:
             a_u += r * vc + c * ax + sn * ay
             a_v += -r * uc - sn * ax + c * ay
@@ -155,13 +269,23 @@ class Plant:
 
     def __init__(self, params: ShipParams, initial: ShipState, period: float,
                  substeps: int = 1, disturbance: Disturbance = Disturbance(),
-                 limits: ActuatorLimits = ActuatorLimits(), t0: float = 0.0):
+                 limits: ActuatorLimits = ActuatorLimits(), t0: float = 0.0, seed: int = 0):
+        from ship_plant.environment import Environment
         if not (period > 0.0 and math.isfinite(period)):
             raise ValueError(f'period must be a positive number of seconds, got {period!r}')
         if substeps < 1:
             raise ValueError(f'substeps must be >= 1, got {substeps!r}')
         self.f = make_derivative(params, disturbance)
+        self.env = Environment(disturbance, period, seed, t0)
+        if not self.env.active:
+            self.env = None
         self.limits = limits
+        delay = limits.delay / period
+        if abs(delay - round(delay)) > 1e-6:
+            raise ValueError(f'limits.delay: {limits.delay:g} s is not a whole number of '
+                             f'periods of {period:g} s')
+        self.pipeline = deque([(0.0, 0.0)] * int(round(delay)))
+        self.applied = (0.0, 0.0)  # what the actuators delivered in the last period
         self.period = period
         self.substeps = substeps
         self.t0 = t0
@@ -180,11 +304,27 @@ class Plant:
         """
         if not (math.isfinite(tau_u) and math.isfinite(tau_r)):
             raise ValueError(f'non-finite command tau_u={tau_u!r}, tau_r={tau_r!r}')
-        tau_u, tau_r, saturated = self.limits.clip(tau_u, tau_r)
+        tau_u, tau_r, saturated = self.actuate(tau_u, tau_r)
+        seg = self.env.segment() if self.env is not None else None
         h = self.period / self.substeps
         s, t = self.state, self.t
         for i in range(self.substeps):
-            s = rk4_step(self.f, t + i * h, s, h, tau_u, tau_r)
+            s = rk4_step(self.f, t + i * h, s, h, tau_u, tau_r, seg)
         self.state = s
         self.k += 1
+        return tau_u, tau_r, saturated
+
+    def actuate(self, tau_u: float, tau_r: float) -> tuple:
+        """Return what the actuators deliver this period: delayed, clipped, rate-limited."""
+        lim = self.limits
+        if self.pipeline:
+            self.pipeline.append((tau_u, tau_r))
+            tau_u, tau_r = self.pipeline.popleft()
+        tau_u, tau_r, saturated = lim.clip(tau_u, tau_r)
+        if lim.tau_u_rate_max != math.inf or lim.tau_r_rate_max != math.inf:
+            pu, pr = self.applied
+            du, dr = lim.tau_u_rate_max * self.period, lim.tau_r_rate_max * self.period
+            tau_u = min(max(tau_u, pu - du), pu + du)
+            tau_r = min(max(tau_r, pr - dr), pr + dr)
+        self.applied = (tau_u, tau_r)
         return tau_u, tau_r, saturated

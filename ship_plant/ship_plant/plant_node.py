@@ -15,6 +15,12 @@ Modes (parameter ``mode``):
 
 A command that is not finite or beyond MAX_EFFORT is never integrated: it is counted, logged
 (throttled) and replaced by zero thrust. Configured actuator limits clip every command.
+
+The odometry goes through the scenario's odometry sensor (``odometry.*``: noise, dropouts,
+ship_plant.environment.OdometrySensor). When it is imperfect, the true state is published as
+well, on ``odom/ground_truth``, so a bag shows both. A dropped sample is not published; in
+lockstep the plant then integrates the step with the previous command held (no command can
+come for a sample the controller never saw).
 """
 
 import sys
@@ -26,6 +32,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from ship_plant.config import from_dict
+from ship_plant.environment import OdometryNoise, OdometrySensor
 from ship_plant.model import ShipParams
 from ship_plant.plant import ActuatorLimits, Disturbance, Plant, ShipState
 from ship_plant.ros_interface import (command_of, declare_record, declare_simple,
@@ -33,10 +40,12 @@ from ship_plant.ros_interface import (command_of, declare_record, declare_simple
                                       period_ns, plausible_command, QOS_DATA,
                                       read_record, run_node, stamp_ns, Timing, to_time,
                                       TOPIC_CLOCK,
-                                      TOPIC_COMMAND, TOPIC_ODOM, wait_for_subscribers)
+                                      TOPIC_COMMAND, TOPIC_ODOM, TOPIC_TRUTH,
+                                      wait_for_subscribers)
 
 RECORDS = (('model', ShipParams()), ('initial_state', ShipState()),
-           ('disturbance', Disturbance()), ('limits', ActuatorLimits()))
+           ('disturbance', Disturbance()), ('limits', ActuatorLimits()),
+           ('odometry', OdometryNoise()))
 
 
 class PlantNode(Node):
@@ -57,7 +66,11 @@ class PlantNode(Node):
         self.gates = (declare_simple(self, 'odom_subscribers', 1, 'subscribers of odom to '
                                      'wait for before the first sample', ge=0),
                       declare_simple(self, 'clock_subscribers', 0, 'subscribers of /clock to '
-                                     'wait for before the first sample', ge=0))
+                                     'wait for before the first sample', ge=0),
+                      declare_simple(self, 'truth_subscribers', 0, 'subscribers of '
+                                     'odom/ground_truth to wait for', ge=0))
+        seed = declare_simple(self, 'seed', 0, 'seed of the disturbances and the odometry '
+                              'noise', ge=0, le=2 ** 31 - 1)
         self.timing = Timing(declare_simple(
             self, 'report_timing', False, 'realtime: log the jitter of the step period '
             '(|wall interval - period|, p50, p99) at the end'))
@@ -70,31 +83,55 @@ class PlantNode(Node):
         self.period_ns = period_ns(rate)
         self.steps = int(round(duration * rate))
         self.plant = Plant(cfg['model'], cfg['initial_state'], 1.0 / rate, substeps,
-                           cfg['disturbance'], cfg['limits'])
+                           cfg['disturbance'], cfg['limits'], seed=seed)
+        self.sensor = OdometrySensor(cfg['odometry'], seed)
         self.pub_odom = self.create_publisher(Odometry, TOPIC_ODOM, QOS_DATA)
+        self.pub_truth = None
+        if cfg['odometry'].active:
+            self.pub_truth = self.create_publisher(Odometry, TOPIC_TRUTH, QOS_DATA)
+            self.truth_msg = Odometry()
+        self.held = (0.0, 0.0)  # the last command: what the actuators keep on a lost sample
         self.pub_clock = self.create_publisher(Clock, TOPIC_CLOCK, QOS_DATA)
         self.create_subscription(WrenchStamped, TOPIC_COMMAND, self.on_command, QOS_DATA)
         self.odom_msg = Odometry()
         self.clock_msg = Clock()
         self.latest = None  # realtime: (stamp ns, tau_u, tau_r) of the newest command
         self.counts = {'stale': 0, 'rejected': 0, 'late': 0, 'timeouts': 0}
+        self.dropped = 0
+        self.published = 0
         self.done = False
         self.exit_code = 0
 
     def start(self) -> None:
         """Wait for the run's subscribers, then publish sample 0."""
-        wait_for_subscribers(self, ((self.pub_odom, self.gates[0]),
-                                    (self.pub_clock, self.gates[1])))
+        gates = [(self.pub_odom, self.gates[0]), (self.pub_clock, self.gates[1])]
+        if self.pub_truth is not None:
+            gates.append((self.pub_truth, self.gates[2]))
+        wait_for_subscribers(self, gates)
         self.publish_sample()
         if self.mode == 'realtime':
             self.create_timer(self.plant.period, self.on_tick)
 
     def publish_sample(self) -> None:
-        """Publish /clock and odom of the current step."""
-        ns = stamp_ns(self.plant.k, self.period_ns)
-        self.clock_msg.clock = to_time(ns)
-        self.pub_clock.publish(self.clock_msg)
-        self.pub_odom.publish(odometry(ns, *self.plant.state, msg=self.odom_msg))
+        """Publish /clock and odom of the current step (lockstep: past lost samples)."""
+        while True:
+            ns = stamp_ns(self.plant.k, self.period_ns)
+            self.clock_msg.clock = to_time(ns)
+            self.pub_clock.publish(self.clock_msg)
+            if self.pub_truth is not None:
+                self.pub_truth.publish(odometry(ns, *self.plant.state, msg=self.truth_msg))
+            measured = self.sensor.measure(self.plant.state)
+            if measured is not None:
+                self.pub_odom.publish(odometry(ns, *measured, msg=self.odom_msg))
+                self.published += 1
+                return
+            self.dropped += 1
+            if self.mode == 'realtime':
+                return  # the timer steps on with the newest command
+            self.plant.step(*self.held)  # lockstep: no command will come for this sample
+            if self.plant.k >= self.steps:
+                self.done = True
+                return
 
     def _checked(self, tau_u: float, tau_r: float) -> tuple:
         if plausible_command(tau_u, tau_r):
@@ -107,7 +144,8 @@ class PlantNode(Node):
 
     def advance(self, tau_u: float, tau_r: float) -> None:
         """Integrate one period with the command; publish the next sample or finish."""
-        self.plant.step(*self._checked(tau_u, tau_r))
+        self.held = self._checked(tau_u, tau_r)
+        self.plant.step(*self.held)
         if self.plant.k >= self.steps:
             self.done = True
         else:
@@ -146,9 +184,14 @@ class PlantNode(Node):
 
     def finish(self) -> None:
         """Wait until the last samples are acknowledged and report the counters."""
-        finish_publishers((self.pub_odom, self.pub_clock))
-        self.get_logger().info(f'published {self.pub_odom.topic_name}={self.plant.k} '
-                               f'{self.pub_clock.topic_name}={self.plant.k}')
+        pubs = [p for p in (self.pub_odom, self.pub_clock, self.pub_truth) if p is not None]
+        finish_publishers(pubs)
+        truth = f' {self.pub_truth.topic_name}={self.plant.k}' if self.pub_truth else ''
+        self.get_logger().info(f'published {self.pub_odom.topic_name}={self.published} '
+                               f'{self.pub_clock.topic_name}={self.plant.k}{truth}')
+        if self.dropped:
+            self.get_logger().info(f'odometry samples dropped by the sensor model: '
+                                   f'{self.dropped}')
         self.timing.report(self, 'period_jitter')
         bad = {k: v for k, v in self.counts.items() if v}
         if bad:

@@ -10,12 +10,15 @@ Topics (relative names, resolved in the run's namespace, ``/ship`` by default):
 topic                         type                              publisher   subscribers
 ============================  ================================  ==========  ==================
 ``odom``                      nav_msgs/msg/Odometry             plant       controller, rec.
+``odom/ground_truth``         nav_msgs/msg/Odometry             plant (*)   recorder
 ``cmd_wrench``                geometry_msgs/msg/WrenchStamped   controller  plant, recorder
 ``reference``                 ship_interfaces/ReferenceState    planner     controller, rec.
 ``controller/diagnostics``    ship_interfaces/ControllerDiag..  controller  recorder
 ``/clock``                    rosgraph_msgs/msg/Clock           plant       every node
 ``nmea/status``               diagnostic_msgs/DiagnosticArray   NMEA drv.   recorder
 ============================  ================================  ==========  ==================
+
+(*) only when the scenario's odometry is imperfect (noise, dropouts): the true state.
 
 An external vessel (run_sil.py --plant) replaces the plant: its driver publishes ``odom`` on
 the wall clock and there is no ``/clock``.
@@ -50,6 +53,7 @@ from ship_plant.config import check_value, ConfigError, Spec, spec_of
 from ship_plant.frames import BODY_FRAME, quaternion_from_yaw, WORLD_FRAME, yaw_from_quaternion
 
 TOPIC_ODOM = 'odom'
+TOPIC_TRUTH = 'odom/ground_truth'
 TOPIC_COMMAND = 'cmd_wrench'
 TOPIC_REFERENCE = 'reference'
 TOPIC_DIAGNOSTICS = 'controller/diagnostics'

@@ -1,5 +1,8 @@
 """Metrics of a run computed from its bag alone (no ROS needed).
 
+When the bag holds the plant's ground truth (``odom/ground_truth``, recorded when the odometry
+is noisy or drops samples), errors are those of the true state; otherwise of the odometry.
+
 :func:`load_run` turns a bag into aligned arrays (one row per commanded odometry sample,
 with the reference the controller paired it with); :func:`metrics` computes what
 ``analyze_bag.py`` writes to metrics.json. Errors are computed from the recorded odometry
@@ -18,7 +21,7 @@ import yaml
 
 #: Topic suffixes a bag must have to be analysed, and those used when present.
 REQUIRED = ('odom', 'reference', 'cmd_wrench')
-OPTIONAL = ('controller/diagnostics', '/clock')
+OPTIONAL = ('controller/diagnostics', '/clock', 'odom/ground_truth')
 
 
 def find_topic(topics, suffix: str, required: bool = True):
@@ -44,16 +47,23 @@ class Run:
     cmd: np.ndarray  # tau_u, tau_r
     diag: np.ndarray  # x_e, y_e, psi_e, z_u, z_v, z_r, v4, saturated (NaN if not recorded)
     stamps: dict  # topic -> sorted log times [s]
+    truth: np.ndarray = None  # the true state where the bag has odom/ground_truth, else None
+
+    @property
+    def true_state(self) -> np.ndarray:
+        """Return the true state where recorded (noisy odometry), else the odometry."""
+        return self.truth if self.truth is not None else self.state
 
     @property
     def position_error(self) -> np.ndarray:
-        """Return |(x - x_r, y - y_r)| [m]."""
-        return np.hypot(self.state[:, 0] - self.ref[:, 0], self.state[:, 1] - self.ref[:, 1])
+        """Return the true |(x - x_r, y - y_r)| [m] (from the odometry without ground truth)."""
+        s = self.true_state
+        return np.hypot(s[:, 0] - self.ref[:, 0], s[:, 1] - self.ref[:, 1])
 
     @property
     def heading_error(self) -> np.ndarray:
-        """Return |wrap(psi - psi_r)| [rad]."""
-        d = self.state[:, 2] - self.ref[:, 2]
+        """Return the true |wrap(psi - psi_r)| [rad] (from the odometry without ground truth)."""
+        d = self.true_state[:, 2] - self.ref[:, 2]
         return np.abs(np.remainder(d + np.pi, 2 * np.pi) - np.pi)
 
 
@@ -84,10 +94,18 @@ def load_run(bag: Path) -> Run:
     if not keys:
         raise BagError(f'{bag}: no control step has odometry, reference and command together')
     nan8 = [math.nan] * 8
-    state = np.array([[o.pose.pose.position.x, o.pose.pose.position.y,
-                       _yaw(o.pose.pose.orientation), o.twist.twist.linear.x,
-                       o.twist.twist.linear.y, o.twist.twist.angular.z]
-                      for o in (odom[k] for k in keys)])
+
+    def rows(msgs):
+        return np.array([[o.pose.pose.position.x, o.pose.pose.position.y,
+                          _yaw(o.pose.pose.orientation), o.twist.twist.linear.x,
+                          o.twist.twist.linear.y, o.twist.twist.angular.z] for o in msgs])
+
+    state = rows(odom[k] for k in keys)
+    truth = None
+    if names['odom/ground_truth']:
+        true = dict(msgs[names['odom/ground_truth']])
+        if all(k in true for k in keys):
+            truth = rows(true[k] for k in keys)
     refs = np.array([[r.x, r.y, r.yaw, r.u, r.v, r.r, r.tau_u, r.tau_r]
                      for r in (ref[k] for k in ref_of)])
     cmds = np.array([[c.wrench.force.x, c.wrench.torque.z] for c in (cmd[k] for k in keys)])
@@ -102,7 +120,7 @@ def load_run(bag: Path) -> Run:
     stamps = {t: (np.array([ts for ts, _ in v], dtype=np.int64) - origin) * 1e-9
               for t, v in msgs.items()}
     return Run(bag, scenario, (np.array(keys, dtype=np.int64) - origin) * 1e-9, state, refs,
-               cmds, diags, stamps)
+               cmds, diags, stamps, truth)
 
 
 def topic_stats(times: np.ndarray) -> dict:

@@ -2,9 +2,10 @@
 
 Runs exactly what the SIL nodes do, in one process: at control step k (t_k = k / rate) the
 planner gives reference k, the controller computes command k from the plant's state k as
-odometry carries it (yaw through a quaternion, :func:`ship_plant.frames.measured_yaw`), and the
-plant integrates one period with that command held (zero-order hold). The SIL must reproduce
-these numbers; test/test_sil.py compares them.
+odometry carries it (through the odometry sensor's noise, and yaw through a quaternion,
+:func:`ship_plant.frames.measured_yaw`), and the plant integrates one period with that
+command held (zero-order hold). A dropped odometry sample gets no command: the actuators
+hold the previous one. The SIL must reproduce these numbers; test/test_sil.py compares them.
 """
 
 from dataclasses import dataclass
@@ -12,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from ship_controller.backstepping import BacksteppingController
 from ship_planner.planner import Planner
+from ship_plant.environment import OdometrySensor
 from ship_plant.frames import measured_yaw
 from ship_plant.plant import Plant
 
@@ -22,8 +24,9 @@ from ship_sil.scenario import Scenario
 class Trajectory:
     """Arrays of one run, one row per control step k = 0 .. steps - 1 (t = k / rate).
 
-    state: (x, y, psi, u, v, r) of the plant at t_k; ref: the planner's Reference fields;
-    cmd: (tau_u, tau_r) applied during [t_k, t_k+1); diag: the controller's Diagnostics.
+    state: (x, y, psi, u, v, r) of the plant at t_k (the truth); ref: the planner's Reference
+    fields; cmd: (tau_u, tau_r) applied during [t_k, t_k+1); diag: the controller's
+    Diagnostics (NaN where the odometry sample was dropped); measured: the odometry.
     """
 
     t: np.ndarray
@@ -32,23 +35,25 @@ class Trajectory:
     cmd: np.ndarray
     saturated: np.ndarray
     diag: np.ndarray
+    measured: np.ndarray
 
     @property
     def position_error(self) -> np.ndarray:
-        """Return |(x - x_r, y - y_r)| [m] at every step."""
-        return np.hypot(self.diag[:, 0], self.diag[:, 1])
+        """Return the true |(x - x_r, y - y_r)| [m] at every step."""
+        return np.hypot(self.state[:, 0] - self.ref[:, 1], self.state[:, 1] - self.ref[:, 2])
 
     @property
     def heading_error(self) -> np.ndarray:
-        """Return |wrap(psi - psi_r)| [rad] at every step."""
-        return np.abs(self.diag[:, 2])
+        """Return the true |wrap(psi - psi_r)| [rad] at every step."""
+        d = self.state[:, 2] - self.ref[:, 3]
+        return np.abs(np.remainder(d + np.pi, 2 * np.pi) - np.pi)
 
 
 def build(scenario: Scenario):
     """Return the (plant, planner, controller) cores of a scenario."""
     s = scenario
-    plant = Plant(s.model, s.initial_state, s.period, s.plant_substeps, s.disturbance,
-                  s.limits)
+    plant = Plant(s.plant_model, s.initial_state, s.period, s.plant_substeps, s.disturbance,
+                  s.limits, seed=s.seed)
     planner = Planner(s.model, s.path, s.period, s.planner_substeps, init=s.reference_initial)
     controller = BacksteppingController(s.model, s.gains, s.limits)
     return plant, planner, controller
@@ -57,24 +62,31 @@ def build(scenario: Scenario):
 def simulate(scenario: Scenario, steps: int = None) -> Trajectory:
     """Run the closed loop for steps control steps (default: the scenario's duration)."""
     plant, planner, controller = build(scenario)
+    sensor = OdometrySensor(scenario.odometry, scenario.seed)
     n = scenario.steps if steps is None else steps
     state = np.empty((n, 6))
+    measured = np.full((n, 6), np.nan)
     ref = np.empty((n, 12))
     cmd = np.empty((n, 2))
     sat = np.zeros(n, dtype=bool)
-    diag = np.empty((n, 15))
+    diag = np.full((n, 15), np.nan)
+    held = (0.0, 0.0)  # what the actuators keep when an odometry sample is lost
     for k in range(n):
-        x, y, psi, u, v, r = plant.state
         state[k] = plant.state
         rk = planner.reference()
         ref[k] = rk
-        c = controller.compute(x, y, measured_yaw(psi), u, v, r, rk)
-        cmd[k] = plant.step(c.tau_u, c.tau_r)[:2]
-        sat[k] = c.saturated
-        diag[k] = c.diag
+        odom = sensor.measure(plant.state)
+        if odom is not None:
+            x, y, psi, u, v, r = odom
+            measured[k] = odom
+            c = controller.compute(x, y, measured_yaw(psi), u, v, r, rk)
+            held = (c.tau_u, c.tau_r)
+            sat[k] = c.saturated
+            diag[k] = c.diag
+        cmd[k] = plant.step(*held)[:2]
         planner.advance()
     t = np.arange(n) * scenario.period
-    return Trajectory(t, state, ref, cmd, sat, diag)
+    return Trajectory(t, state, ref, cmd, sat, diag, measured)
 
 
 def settling_time(t: np.ndarray, err: np.ndarray, threshold: float) -> float:

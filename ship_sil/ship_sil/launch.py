@@ -19,7 +19,7 @@ import time
 
 from ship_plant.ros_interface import (parameter_overrides, TOPIC_CLOCK, TOPIC_COMMAND,
                                       TOPIC_DIAGNOSTICS, TOPIC_NMEA_STATUS, TOPIC_ODOM,
-                                      TOPIC_REFERENCE)
+                                      TOPIC_REFERENCE, TOPIC_TRUTH)
 from ship_sil.scenario import Scenario
 import yaml
 
@@ -63,13 +63,15 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
         'plant': {
             **common, 'substeps': s.plant_substeps, 'mode': mode,
             'report_timing': report_timing,
-            'odom_subscribers': 1 + rec,
+            'odom_subscribers': 1 + rec, 'seed': s.seed,
+            'truth_subscribers': rec if s.odometry.active else 0,
             'clock_subscribers': sum(n for node, n in CLOCK_SUBSCRIPTIONS.items()
                                      if record or node != 'recorder'),
-            **parameter_overrides('model.', s.model),
+            **parameter_overrides('model.', s.plant_model),  # the true ship (mismatch)
             **parameter_overrides('initial_state.', s.initial_state),
             **parameter_overrides('disturbance.', s.disturbance),
             **parameter_overrides('limits.', s.limits),
+            **parameter_overrides('odometry.', s.odometry),
         },
         'planner': {
             **common, 'substeps': s.planner_substeps, 'use_sim_time': sim_time, 'mode': mode,
@@ -89,8 +91,10 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
     if not sim_time:
         del params['plant']
     if record:
-        topics = RECORDED if sim_time else \
+        topics = list(RECORDED) if sim_time else \
             [t for t in RECORDED if t[0] != TOPIC_CLOCK] + list(RECORDED_EXTERNAL)
+        if sim_time and s.odometry.active:
+            topics.append((TOPIC_TRUTH, 'nav_msgs/msg/Odometry'))
         params['recorder'] = {
             'use_sim_time': sim_time,
             'topics': [f'{name}|{tp}' for name, tp in topics],

@@ -1,8 +1,10 @@
 """Scenarios: one typed, validated description of a SIL run, loadable from YAML.
 
 A scenario holds everything a run depends on: the ship model, the controller gains, the path
-and the reference's initial velocities, the ship's initial state, the disturbances, actuator
-limits, the control rate, integration substeps and the duration. Every node of a run takes
+and the reference's initial velocities, the ship's initial state, the disturbances (drag,
+current, wind, wave drift, forces), the actuators (limits, rate limits, delay), the
+odometry's noise and dropouts, the plant's mismatch to the model, the seed of every random
+process, the control rate, integration substeps and the duration. Every node of a run takes
 its parameters from the same resolved scenario, and the bag stores it.
 
 Built-in scenarios: ``paper`` (the paper's sinusoid (65), no disturbance, 450 s, 50 Hz),
@@ -18,7 +20,8 @@ from ship_controller.backstepping import Gains
 from ship_planner.paths import Path, path_from_dict, Sinusoid
 from ship_planner.planner import check_feasible, initial_gamma, ReferenceInitial
 from ship_plant.config import ConfigError, from_dict, param, to_dict, validate
-from ship_plant.model import ShipParams
+from ship_plant.environment import OdometryNoise
+from ship_plant.model import ModelMismatch, ShipParams
 from ship_plant.plant import ActuatorLimits, Disturbance, ShipState
 
 
@@ -40,7 +43,11 @@ class Scenario:
         ReferenceInitial(u_r=0.3, v_r=0.03), 'initial reference velocities')
     initial_state: ShipState = param(ShipState(x=0.12, y=2.5), 'initial ship state')
     disturbance: Disturbance = param(Disturbance(), 'disturbances acting on the plant')
-    limits: ActuatorLimits = param(ActuatorLimits(), 'actuator limits')
+    limits: ActuatorLimits = param(ActuatorLimits(), 'actuator limits, rate limits, delay')
+    odometry: OdometryNoise = param(OdometryNoise(), 'noise and dropouts of the odometry')
+    mismatch: ModelMismatch = param(ModelMismatch(), 'how the true parameters of the plant '
+                                    'differ from the model, in percent')
+    seed: int = param(0, 'seed of every random process of the run', ge=0, le=2 ** 31 - 1)
 
     def __post_init__(self):
         validate(self)
@@ -50,6 +57,10 @@ class Scenario:
         if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
             raise ConfigError(f'duration: {self.duration:g} s is not a whole number of control '
                               f'periods at {self.control_rate:g} Hz')
+        delay = self.limits.delay * self.control_rate
+        if abs(delay - round(delay)) > 1e-6:
+            raise ConfigError(f'limits.delay: {self.limits.delay:g} s is not a whole number of '
+                              f'control periods at {self.control_rate:g} Hz')
         check_feasible(self.model, self.path, 0.0, self.duration)
         # Fails with ConfigError when the initial reference velocities contradict the path.
         initial_gamma(self.model, self.path, 0.0, self.reference_initial)
@@ -62,6 +73,11 @@ class Scenario:
     def period(self) -> float:
         """Return the control period [s]."""
         return 1.0 / self.control_rate
+
+    @property
+    def plant_model(self) -> ShipParams:
+        """Return the plant's true parameters: the model with the mismatch applied."""
+        return self.mismatch.apply(self.model)
 
     @property
     def steps(self) -> int:
