@@ -161,6 +161,9 @@ def run(args) -> int:
         raise Terminated
 
     signal.signal(signal.SIGTERM, on_term)
+    # Ctrl-C must stop a run even when it was started with SIGINT ignored (a background job
+    # of a script, a campaign worker); the nodes then inherit the default disposition.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     mode = mode_of(args)
     tmp = tempfile.TemporaryDirectory(prefix='ship-sil-run-')
     scenario_file = Path(tmp.name) / 'scenario.yaml'

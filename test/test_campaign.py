@@ -1,0 +1,125 @@
+"""Campaigns: spec expansion, the local pool and a Dask cluster agree, resumption, failures."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+from conftest import ROOT
+import pytest
+from ship_sil.campaign import expand, load_spec, run_one, SpecError
+import yaml
+
+SMALL = {
+    'name': 'small',
+    'scenario': {'base': 'paper', 'duration': 10},
+    'grid': {'gains.k': [0.03, 0.06]},
+    'random': {'n': 3, 'seed': 4, 'fields': {
+        'disturbance.current.speed': {'uniform': [0.0, 0.1]},
+        'mismatch.m11': {'uniform': [-20, 20]},
+        'odometry.position_sigma': {'choice': [0.0, 0.01]}}},
+    'steady_after': 5,
+}
+
+
+def _spec(tmp_path, data, name='spec.yaml'):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def campaign(*args, timeout=600):
+    return subprocess.run([sys.executable, 'scripts/campaign.py', *map(str, args)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_a_spec_expands_to_seeded_validated_runs(tmp_path):
+    path = _spec(tmp_path, SMALL)
+    runs = expand(load_spec(path), tmp_path)
+    assert len(runs) == 6 and [r['id'] for r in runs] == [f'{i:04d}' for i in range(6)]
+    assert runs == expand(load_spec(path), tmp_path)  # the same spec, the same runs
+    assert [r['scenario']['seed'] for r in runs] == list(range(6))
+    assert [r['overrides']['gains.k'] for r in runs] == [0.03] * 3 + [0.06] * 3
+    # Each grid point gets the same random draws; the draws stay inside their ranges.
+    for a, b in zip(runs[:3], runs[3:]):
+        assert a['overrides']['mismatch.m11'] == b['overrides']['mismatch.m11']
+    assert all(0 <= r['scenario']['disturbance']['current']['speed'] <= 0.1 for r in runs)
+    assert runs[0]['scenario']['gains']['k'] == 0.03 and runs[0]['scenario']['duration'] == 10
+
+
+@pytest.mark.parametrize('change, expected', [
+    ({'colour': 1}, 'colour: unknown key'),
+    ({'grid': {'gains.kk': [1]}}, 'gains.kk: no such scenario field'),
+    ({'grid': {'gains.k': [-1]}, 'random': None}, 'run 0 (gains.k=-1): gains.k: must be > 0'),
+    ({'random': {'n': 2, 'fields': {'gains.k': {'gauss': [0, 1]}}}}, 'random.fields.gains.k'),
+    ({'random': {'n': 0}}, 'random: expected'),
+    ({'name': 'a b'}, 'name: use letters'),
+])
+def test_bad_specs_are_one_line(tmp_path, change, expected):
+    path = _spec(tmp_path, {**SMALL, **change})
+    with pytest.raises(SpecError, match=expected.replace('(', r'\(').replace(')', r'\)')):
+        expand(load_spec(path), tmp_path)
+    proc = campaign(path, '--out', tmp_path / 'out')
+    assert proc.returncode == 2 and proc.stderr.count('\n') == 1, proc.stderr
+    assert expected in proc.stderr and not (tmp_path / 'out').exists()
+
+
+def test_a_failed_run_is_recorded_with_its_reason(tmp_path):
+    run_dir = tmp_path / 'camp' / 'runs' / '0000'
+    run_dir.mkdir(parents=True)
+    (run_dir / 'scenario.yaml').write_text('base: paper\ngains: {k: -1}\n')
+    result = run_one({'id': '0000', 'dir': str(run_dir), 'steady_after': 5.0,
+                      'bounds': {'position_m': 0.1, 'heading_rad': 0.05}, 'unstable_m': 5.0,
+                      'timeout': 120})
+    assert result['status'] == 'failed' and 'exit 2' in result['reason']
+    assert 'gains.k: must be > 0' in result['reason']
+    assert json.loads((run_dir / 'result.json').read_text())['status'] == 'failed'
+
+
+def _table(out):
+    return (out / 'results.csv').read_text()
+
+
+def test_local_pool_and_dask_give_the_same_table_and_an_interrupted_campaign_resumes(tmp_path):
+    path = _spec(tmp_path, SMALL)
+    local = campaign(path, '--out', tmp_path / 'local', '--workers', '2')
+    assert local.returncode == 0, local.stdout + local.stderr
+    assert '6/6 runs finished' in local.stdout and 'ETA' in local.stdout
+    dask = campaign(path, '--out', tmp_path / 'dask', '--workers', '2', '--cluster', 'local')
+    assert dask.returncode == 0, dask.stdout + dask.stderr
+    assert 'Dask cluster local' in dask.stdout
+    table = _table(tmp_path / 'local')
+    assert table == _table(tmp_path / 'dask')
+    lines = table.strip().splitlines()
+    assert len(lines) == 7 and all(',ok,' in ln for ln in lines[1:])
+    for i in range(6):  # every bag kept where the table says
+        assert (tmp_path / 'local' / 'runs' / f'{i:04d}' / 'bag' / 'metadata.yaml').exists()
+    assert {p.name for p in (tmp_path / 'local' / 'figures').iterdir()} == {
+        'disturbance.current.speed.png', 'gains.k.png', 'mismatch.m11.png',
+        'odometry.position_sigma.png'}
+    # Interrupt a third campaign once two runs are done, then resume it.
+    out = tmp_path / 'resumed'
+    proc = subprocess.Popen([sys.executable, 'scripts/campaign.py', str(path), '--out',
+                             str(out), '--workers', '2'], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while len(list(out.glob('runs/*/result.json'))) < 2:
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and 'run the same command again to resume' in err, err
+    done = {p.parent.name: p.stat().st_mtime_ns for p in out.glob('runs/*/result.json')}
+    assert 2 <= len(done) < 6
+    again = campaign(path, '--out', out, '--workers', '2')
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert f'{len(done)} already finished, {6 - len(done)} to run' in again.stdout
+    assert _table(out) == table
+    # The runs finished before the interruption were not run again.
+    assert {p: (out / 'runs' / p / 'result.json').stat().st_mtime_ns for p in done} == done
+    # A finished campaign has nothing left to do; a different spec in the same place is refused.
+    assert '6 already finished, 0 to run' in campaign(path, '--out', out).stdout
+    other = _spec(tmp_path, {**SMALL, 'steady_after': 6}, 'other.yaml')
+    refused = campaign(other, '--out', out)
+    assert refused.returncode == 2 and 'holds a different campaign' in refused.stderr
