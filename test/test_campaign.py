@@ -70,7 +70,7 @@ def test_a_failed_run_is_recorded_with_its_reason(tmp_path):
     run_dir.mkdir(parents=True)
     (run_dir / 'scenario.yaml').write_text('base: paper\ngains: {k: -1}\n')
     result = run_one({'id': '0000', 'dir': str(run_dir), 'steady_after': 5.0,
-                      'bounds': {'position_m': 0.1, 'heading_rad': 0.05}, 'unstable_m': 5.0,
+                      'bounds': {'position_m': 0.1, 'heading_rad': 0.05}, 'lost_m': 2.5,
                       'timeout': 120})
     assert result['status'] == 'failed' and 'exit 2' in result['reason']
     assert 'gains.k: must be > 0' in result['reason']

@@ -15,7 +15,7 @@
         gains.derivative: {choice: [exact, printed]}
     steady_after: 100              # start of the window the verdict judges [s]
     bounds: {position_m: 0.1, heading_rad: 0.05}
-    unstable_m: 5.0                # position error in the window that counts as unstable
+    lost_m: 2.5                    # a bounded error beyond this: the path is lost [m]
 
 Run i gets the base scenario with its overrides and ``seed = scenario seed + i`` (every random
 process of the run), is written to ``runs/<id>/scenario.yaml`` and run as its own
@@ -57,8 +57,9 @@ DISTRIBUTIONS = ('uniform', 'loguniform', 'normal', 'choice')
 METRIC_COLUMNS = (
     'position_settling_s', 'heading_settling_s', 'position_rms_m', 'position_max_m',
     'heading_rms_rad', 'heading_max_rad', 'final_position_m', 'final_heading_rad',
-    'tau_u_rms_n', 'tau_r_rms_nm', 'time_in_saturation_s')
-VERDICTS = ('holds', 'degraded', 'unstable', 'failed')
+    'tau_u_rms_n', 'tau_r_rms_nm', 'time_in_saturation_s', 'position_max_first_third_m',
+    'position_max_last_third_m')
+VERDICTS = ('holds', 'degraded', 'lost', 'unstable', 'failed')
 STOP_FILE = '.interrupted'  # in the campaign directory while an interrupted campaign stops
 
 
@@ -113,7 +114,7 @@ def load_spec(path: Path) -> dict:
         raise SpecError(f'{path}: not valid YAML') from None
     if not isinstance(spec, dict):
         raise SpecError(f'{path}: expected a mapping with name, scenario, grid and/or random')
-    known = {'name', 'scenario', 'grid', 'random', 'steady_after', 'bounds', 'unstable_m'}
+    known = {'name', 'scenario', 'grid', 'random', 'steady_after', 'bounds', 'lost_m'}
     unknown = sorted(set(spec) - known)
     if unknown:
         raise SpecError(f'{path}: {unknown[0]}: unknown key; allowed: {", ".join(sorted(known))}')
@@ -124,7 +125,7 @@ def load_spec(path: Path) -> dict:
     spec.setdefault('steady_after', 100.0)
     spec.setdefault('bounds', {})
     spec['bounds'] = {'position_m': 0.1, 'heading_rad': 0.05, **spec['bounds']}
-    spec.setdefault('unstable_m', 5.0)
+    spec.setdefault('lost_m', 2.5)
     name = str(spec['name'])
     if not name or not all(c.isalnum() or c in '-_' for c in name):
         raise SpecError(f'name: use letters, digits, "-" and "_" only, got {name!r}')
@@ -194,7 +195,7 @@ def _describe(overrides: dict) -> str:
 def run_one(task: dict) -> dict:
     """Run one SIL run and write its result.json; return the result.
 
-    task: {'id', 'dir' (the run's directory), 'steady_after', 'bounds', 'unstable_m',
+    task: {'id', 'dir' (the run's directory), 'steady_after', 'bounds', 'lost_m',
     'timeout'}; runs/<id>/scenario.yaml must exist. Never raises for a failed run.
     """
     run_dir = Path(task['dir'])
@@ -243,35 +244,46 @@ def run_one(task: dict) -> dict:
 
 
 def _metrics(bag: Path, task: dict) -> dict:
+    import numpy as np
     from ship_sil.analysis import load_run, metrics
-    m = metrics(load_run(bag), task['bounds']['position_m'], task['bounds']['heading_rad'],
+    run = load_run(bag)
+    m = metrics(run, task['bounds']['position_m'], task['bounds']['heading_rad'],
                 transient=task['steady_after'])
     a, fin, ce = m['after_transient'], m['final'], m['control_effort']
+    err = run.position_error[run.t >= task['steady_after']]
+    third = max(1, len(err) // 3)
+    first, last = float(np.max(err[:third])), float(np.max(err[-third:]))
     return {'position_settling_s': m['position_settling_s'],
             'heading_settling_s': m['heading_settling_s'],
             'position_rms_m': a['position_rms_m'], 'position_max_m': a['position_max_m'],
             'heading_rms_rad': a['heading_rms_rad'], 'heading_max_rad': a['heading_max_rad'],
             'final_position_m': fin['position_m'], 'final_heading_rad': fin['heading_rad'],
             'tau_u_rms_n': ce['tau_u_rms_n'], 'tau_r_rms_nm': ce['tau_r_rms_nm'],
-            'time_in_saturation_s': ce['time_in_saturation_s']}
+            'time_in_saturation_s': ce['time_in_saturation_s'],
+            'position_max_first_third_m': first, 'position_max_last_third_m': last}
 
 
 def verdict(result: dict, spec: dict) -> str:
-    """Return holds / degraded / unstable / failed for a run's result.
+    """Return holds / degraded / lost / unstable / failed for a run's result.
 
-    holds: position and heading errors stay within the bounds over the whole window after
-    steady_after; unstable: the position error in that window exceeds unstable_m (or is not
-    finite); degraded: anything between.
+    In the window after steady_after: holds: position and heading errors stay within the
+    bounds; unstable: the error grows (its largest value in the last third of the window is
+    above the position bound and twice its largest value in the first third, or it is not
+    finite); lost: the error stays bounded but exceeds lost_m (by default 2.5 m, the paper's
+    initial offset: the loop holds the ship farther from the path than where it started);
+    degraded: bounded, below lost_m, but not within the bounds.
     """
     if result['status'] != 'ok':
         return 'failed'
     m = result['metrics']
     pos, head = m['position_max_m'], m['heading_max_rad']
-    if not (math.isfinite(pos) and math.isfinite(head)) or pos > spec['unstable_m']:
+    first, last = m['position_max_first_third_m'], m['position_max_last_third_m']
+    if not all(math.isfinite(v) for v in (pos, head, first, last)) or \
+            (last > spec['bounds']['position_m'] and last > 2.0 * first):
         return 'unstable'
     if pos < spec['bounds']['position_m'] and head < spec['bounds']['heading_rad']:
         return 'holds'
-    return 'degraded'
+    return 'lost' if pos > spec['lost_m'] else 'degraded'
 
 
 # ---- The campaign ----------------------------------------------------------------------------
@@ -325,7 +337,7 @@ class Campaign:
         """Return the worker's task of a run."""
         return {'id': run['id'], 'dir': str((self.out / 'runs' / run['id']).resolve()),
                 'steady_after': float(self.spec['steady_after']),
-                'bounds': self.spec['bounds'], 'unstable_m': float(self.spec['unstable_m']),
+                'bounds': self.spec['bounds'], 'lost_m': float(self.spec['lost_m']),
                 'timeout': timeout}
 
     def table(self) -> list:

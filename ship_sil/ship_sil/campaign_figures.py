@@ -103,7 +103,7 @@ def grid_figure(rows, fx, fy, bounds, path):
     ax.set_ylabel(fy)
     fig.colorbar(im, label='log10 largest position error after the transient [m]')
     ax.set_title(f'H holds ({bounds["position_m"]:g} m, {bounds["heading_rad"]:g} rad), '
-                 f'D degraded, U unstable')
+                 f'D degraded, L lost, U unstable (error growing)')
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
