@@ -407,26 +407,20 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the campaign process decides
 
 
-def run_local(tasks: list, workers: int, on_result, stop_runs) -> None:
-    """Run the tasks on a local process pool; on Ctrl-C stop the runs, then re-raise."""
+def run_local(tasks: list, workers: int, on_result) -> None:
+    """Run the tasks on a local process pool (until all are done, or stopped)."""
     from concurrent.futures import as_completed, ProcessPoolExecutor
     import multiprocessing
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint,
                                mp_context=multiprocessing.get_context('spawn'))
-    futures = [pool.submit(run_one, t) for t in tasks]
     try:
-        for fut in as_completed(futures):
+        for fut in as_completed([pool.submit(run_one, t) for t in tasks]):
             on_result(fut.result())
-    except KeyboardInterrupt:
-        for fut in futures:
-            fut.cancel()
-        stop_runs()
-        raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def run_dask(tasks: list, address: str, workers: int, on_result, stop_runs) -> None:
+def run_dask(tasks: list, address: str, workers: int, on_result) -> None:
     """Run the tasks on a Dask cluster (address 'local': a LocalCluster on this machine)."""
     from distributed import as_completed, Client, LocalCluster
     cluster = None
@@ -446,10 +440,6 @@ def run_dask(tasks: list, address: str, workers: int, on_result, stop_runs) -> N
     try:
         for fut in as_completed(futures):
             on_result(fut.result())
-    except KeyboardInterrupt:
-        client.cancel(futures)
-        stop_runs()  # (runs on a shared filesystem; others finish and keep their result)
-        raise
     finally:
         client.close()
         if cluster is not None:
@@ -529,28 +519,31 @@ def main(argv) -> int:
     progress = Progress(len(runs), len(runs) - len(pending))
 
     def on_result(result):
-        progress.update(result)
-        campaign.table()
+        if result['status'] != 'interrupted':
+            progress.update(result)
+            campaign.table()
 
     tasks = [campaign.task(r, args.timeout) for r in pending]
-    code = 0
+    stopping = []
 
-    def on_term(signum, frame):
-        raise KeyboardInterrupt
+    def on_stop(signum, frame):
+        # Ctrl-C or SIGTERM: no exception in the middle of the engine; the stop file and
+        # SIGTERM to the runs make every outstanding task come back at once, interrupted.
+        if not stopping:
+            stopping.append(signum)
+            interrupt_runs(out)
 
-    signal.signal(signal.SIGTERM, on_term)
-    signal.signal(signal.SIGINT, signal.default_int_handler)  # even if started with it ignored
+    signal.signal(signal.SIGINT, on_stop)  # (also when started with SIGINT ignored)
+    signal.signal(signal.SIGTERM, on_stop)
     try:
         if tasks and args.cluster:
-            run_dask(tasks, args.cluster, args.workers, on_result, lambda: interrupt_runs(out))
+            run_dask(tasks, args.cluster, args.workers, on_result)
         elif tasks:
-            run_local(tasks, args.workers, on_result, lambda: interrupt_runs(out))
-    except KeyboardInterrupt:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        code = 130
+            run_local(tasks, args.workers, on_result)
     except SpecError as exc:
         print(f'campaign: {exc}', file=sys.stderr)
         return 2
+    code = 130 if stopping else 0
     if progress.tty:
         print()
     rows = campaign.table()
