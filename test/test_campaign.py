@@ -81,14 +81,38 @@ def _table(out):
     return (out / 'results.csv').read_text()
 
 
-def test_local_pool_and_dask_give_the_same_table_and_an_interrupted_campaign_resumes(tmp_path):
+@pytest.fixture
+def dask_cluster(tmp_path):
+    """Start a Dask scheduler and a worker of two processes, as on a cluster; yield its address."""
+    import socket
+    s = socket.socket()
+    s.bind(('127.0.0.1', 0))
+    port = s.getsockname()[1]
+    s.close()
+    address = f'tcp://127.0.0.1:{port}'
+    logs = open(tmp_path / 'dask.log', 'w')
+    procs = [subprocess.Popen([sys.executable, 'scripts/dask_cluster.py', 'scheduler', '--host',
+                               '127.0.0.1', '--port', str(port), '--no-dashboard'], cwd=ROOT,
+                              stdout=logs, stderr=subprocess.STDOUT)]
+    time.sleep(2.0)
+    procs.append(subprocess.Popen([sys.executable, 'scripts/dask_cluster.py', 'worker', address,
+                                   '--nworkers', '2', '--no-dashboard'], cwd=ROOT, stdout=logs,
+                                  stderr=subprocess.STDOUT))
+    yield address
+    for p in reversed(procs):
+        p.terminate()
+        p.wait(60)
+
+
+def test_local_pool_and_dask_give_the_same_table_and_an_interrupted_campaign_resumes(
+        tmp_path, dask_cluster):
     path = _spec(tmp_path, SMALL)
     local = campaign(path, '--out', tmp_path / 'local', '--workers', '2')
     assert local.returncode == 0, local.stdout + local.stderr
     assert '6/6 runs finished' in local.stdout and 'ETA' in local.stdout
-    dask = campaign(path, '--out', tmp_path / 'dask', '--workers', '2', '--cluster', 'local')
+    dask = campaign(path, '--out', tmp_path / 'dask', '--cluster', dask_cluster)
     assert dask.returncode == 0, dask.stdout + dask.stderr
-    assert 'Dask cluster local' in dask.stdout
+    assert f'Dask cluster {dask_cluster}' in dask.stdout
     table = _table(tmp_path / 'local')
     assert table == _table(tmp_path / 'dask')
     lines = table.strip().splitlines()

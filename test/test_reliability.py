@@ -355,3 +355,34 @@ def test_start_order_and_late_nodes_cost_nothing(alone, tmp_path, order):
     run_sil('--scenario', 'paper_drag', '--duration', 20, '--start-order', order,
             '--start-delay', 0.7, '--out', tmp_path / 'bag')
     assert _payloads(tmp_path / 'bag') == alone
+
+
+def test_planner_publishes_ahead_when_clock_is_silent(tmp_path):
+    """A lockstep loop must not deadlock if the planner's /clock reader lost samples."""
+    import rclpy
+    from ship_interfaces.msg import ReferenceState
+    from ship_plant.ros_interface import QOS_DATA
+    from ship_sil.isolation import claim_domain, release_domain
+    from ship_sil.launch import node_parameters
+    from ship_sil.scenario import BUILTIN
+    params = node_parameters(BUILTIN['paper'].with_(duration=10.0), False, 'lockstep')['planner']
+    params.update(reference_subscribers=1, lookahead=20, stall_wall=0.3)
+    domain = claim_domain()
+    ctx, node, ex = _probe(domain)
+    steps = []
+    node.create_subscription(ReferenceState, 'reference', lambda m: steps.append(m.step),
+                             QOS_DATA)
+    proc, log = _node('ship_planner.planner_node', params, domain, tmp_path)
+    try:
+        # Nothing publishes /clock: only the liveness check can move the planner on.
+        assert _spin_until(ex, lambda: len(steps) >= 20, timeout=30.0)
+        t0 = time.monotonic()
+        assert _spin_until(ex, lambda: len(steps) >= 80, timeout=10.0), len(steps)
+        waited = time.monotonic() - t0
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(30)
+        rclpy.shutdown(context=ctx)
+        release_domain(domain)
+    assert steps[:80] == list(range(80))  # in order, none twice
+    assert 0.6 < waited < 5.0, waited  # three extensions of 20 samples, 0.3 s apart

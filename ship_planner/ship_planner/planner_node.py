@@ -6,6 +6,14 @@ t_k = k * period. The reference does not depend on the ship, so the planner runs
 odometry k arrives, and the planner stays off the lockstep critical path. It stops after the
 last step of ``duration``.
 
+Liveness (lockstep and realtime): a publisher counts a subscriber as matched before that
+subscriber's reader has matched it back, and a DDS reader that matches late may drop the
+samples sent in between. If the planner's /clock reader lost the first second of /clock
+that way, the loop would wait for reference 50 and the plant would publish no more /clock: a
+deadlock (seen once in a 100-run campaign). So when no /clock has arrived for ``stall_wall``
+seconds of wall time, the planner publishes ``lookahead`` more samples. The samples do not
+depend on when they are sent, so this changes no result; it is counted (``extended``).
+
 In ``external`` mode (a real or emulated vessel, no /clock, the node clock is the wall clock)
 the reference starts when the vessel does: the planner waits up to ``odom_timeout`` for the
 first odometry, takes that moment as t_0, stamps sample k with t_0 + k * period, and a timer
@@ -13,8 +21,10 @@ on the node clock keeps ``lookahead`` samples published ahead of now.
 """
 
 import sys
+import time
 
 from nav_msgs.msg import Odometry
+from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from ship_interfaces.msg import ReferenceState
@@ -50,6 +60,9 @@ class PlannerNode(Node):
                                    choices=('lockstep', 'realtime', 'external'))
         self.odom_timeout = declare_simple(self, 'odom_timeout', 30.0, 'external: how long to '
                                            'wait for the first odometry', 's', gt=0.0)
+        self.stall_wall = declare_simple(self, 'stall_wall', 0.5, 'lockstep and realtime: '
+                                         'publish further ahead after this long without '
+                                         '/clock (wall time; liveness only)', 's', gt=0.0)
         kind = declare_simple(self, 'path.kind', Sinusoid.kind, 'kind of path',
                               choices=tuple(PATHS))
         declare_record(self, 'model.', ShipParams())
@@ -64,8 +77,12 @@ class PlannerNode(Node):
         self.steps = int(round(duration * rate))
         self.planner = Planner(model, path, 1.0 / rate, substeps, init=init)
         self.pub = self.create_publisher(ReferenceState, TOPIC_REFERENCE, QOS_DATA)
+        self.last_clock_wall = time.monotonic()
+        self.extended = 0
         if self.mode != 'external':
             self.create_subscription(Clock, TOPIC_CLOCK, self.on_clock, QOS_LATEST)
+            self.create_timer(self.stall_wall / 2, self.on_stall_check,
+                              clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self.t0_ns = 0  # stamp of sample 0
         self.msg = ReferenceState()
         self.done = False
@@ -107,12 +124,24 @@ class PlannerNode(Node):
         self.done = pl.k >= self.steps
 
     def on_clock(self, msg: Clock) -> None:
+        self.last_clock_wall = time.monotonic()
         self.publish_until(from_time(msg.clock) // self.period_ns + 1 + self.lookahead)
+
+    def on_stall_check(self) -> None:
+        """Publish further ahead when /clock has been silent (see Liveness above)."""
+        if self.done or time.monotonic() - self.last_clock_wall < self.stall_wall:
+            return
+        self.last_clock_wall = time.monotonic()
+        self.extended += 1
+        self.publish_until(self.planner.k + self.lookahead)
 
     def finish(self) -> None:
         """Wait until the controller and recorder have every sample."""
         finish_publishers((self.pub,), timeout=60.0)
         self.get_logger().info(f'published {self.pub.topic_name}={self.planner.k}')
+        if self.extended:
+            self.get_logger().info(f'published ahead {self.extended} times after /clock was '
+                                   f'silent for {self.stall_wall:g} s')
 
 
 def main(args=None) -> int:

@@ -205,7 +205,8 @@ def run_one(task: dict) -> dict:
         return {'id': task['id'], 'status': 'interrupted', 'reason': 'not started',
                 'metrics': {}, 'wall_s': 0.0}
     cmd = [sys.executable, str(ROOT / 'scripts' / 'run_sil.py'), '--scenario',
-           str(run_dir / 'scenario.yaml'), '--out', str(bag), '--overwrite']
+           str(run_dir / 'scenario.yaml'), '--out', str(bag), '--overwrite', '--log-dir',
+           str(run_dir / 'logs')]
     result = {'id': task['id'], 'status': 'failed', 'reason': '', 'metrics': {}}
     env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}  # a domain per run
     try:

@@ -53,6 +53,8 @@ def parse_args(argv):
     p.add_argument('--namespace', default='/ship', help='ROS namespace of the run (/ship)')
     p.add_argument('--log-level', default='info', choices=LOG_LEVELS,
                    help='ROS log level of the nodes')
+    p.add_argument('--log-dir', type=Path, metavar='DIR',
+                   help='directory of the node logs (default: log/runs/<bag name>/)')
     p.add_argument('--executor', choices=('events', 'single'), default='events',
                    help='rclpy executor of the nodes: events (EventsExecutor, fastest) or '
                         'single (SingleThreadedExecutor)')
@@ -198,7 +200,8 @@ def run(args) -> int:
         args.profile.mkdir(parents=True, exist_ok=True)
         env['SHIP_SIL_PROFILE'] = str(args.profile.resolve())
     run_name = bag.name if bag else f'norecord_{os.getpid()}'
-    sil = SilRun(params, env, args.namespace, ROOT / 'log' / 'runs' / run_name, args.log_level,
+    log_dir = args.log_dir.resolve() if args.log_dir else ROOT / 'log' / 'runs' / run_name
+    sil = SilRun(params, env, args.namespace, log_dir, args.log_level,
                  start_order=args.start_order, start_delay=args.start_delay,
                  plant_command=command)
     tty = sys.stdout.isatty()
