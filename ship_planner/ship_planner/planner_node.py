@@ -140,8 +140,9 @@ class PlannerNode(Node):
         finish_publishers((self.pub,), timeout=60.0)
         self.get_logger().info(f'published {self.pub.topic_name}={self.planner.k}')
         if self.extended:
-            self.get_logger().info(f'published ahead {self.extended} times after /clock was '
-                                   f'silent for {self.stall_wall:g} s')
+            self.get_logger().info(f'went {self.lookahead} samples further ahead '
+                                   f'{self.extended} times after /clock was silent for '
+                                   f'{self.stall_wall:g} s')
 
 
 def main(args=None) -> int:

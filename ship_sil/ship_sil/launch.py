@@ -244,7 +244,8 @@ class SilRun:
                 elif ']: published ' in line:
                     for item in line.split(']: published ', 1)[1].split():
                         topic, _, n = item.partition('=')
-                        out['published'][topic] = int(n)
+                        if n.isdigit():  # 'published <topic>=<count> ...' lines only
+                            out['published'][topic] = int(n)
                 elif ']: timing ' in line:
                     what, _, data = line.split(']: timing ', 1)[1].partition(' ')
                     out['timing'][what] = json.loads(data)
