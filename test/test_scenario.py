@@ -89,3 +89,16 @@ def test_bad_files(tmp_path):
 def test_direct_construction_is_validated_too():
     with pytest.raises(ConfigError, match='duration'):
         Scenario(duration=-1.0)
+
+
+def test_run_reports_take_only_topic_counts_from_the_logs(tmp_path):
+    from ship_sil.launch import SilRun
+    sil = SilRun({'planner': {}}, {}, '/ship', tmp_path)
+    (tmp_path / 'planner.log').write_text(
+        '[INFO] [1.0] [ship.planner]: published /ship/reference=500\n'
+        '[INFO] [2.0] [ship.planner]: published ahead 3 times after /clock was silent\n'
+        '[WARN] [3.0] [ship.planner]: finished with {"late": 2}\n')
+    sil.logs = {'planner': open(tmp_path / 'planner.log')}
+    r = sil.reports()
+    assert r['published'] == {'/ship/reference': 500}
+    assert r['warnings'] == ['planner: {"late": 2}']
