@@ -268,11 +268,12 @@ def verdict(result: dict, spec: dict) -> str:
     """Return holds / degraded / lost / unstable / failed for a run's result.
 
     In the window after steady_after: holds: position and heading errors stay within the
-    bounds; unstable: the error grows (its largest value in the last third of the window is
-    above the position bound and twice its largest value in the first third, or it is not
-    finite); lost: the error stays bounded but exceeds lost_m (by default 2.5 m, the paper's
+    bounds; unstable: the error grows beyond lost_m (its largest value in the last third of
+    the window exceeds lost_m and twice its largest value in the first third), or is not
+    finite; lost: the error does not grow but exceeds lost_m (by default 2.5 m, the paper's
     initial offset: the loop holds the ship farther from the path than where it started);
-    degraded: bounded, below lost_m, but not within the bounds.
+    degraded: below lost_m, but not within the bounds. (Growth alone is no verdict: under
+    gusts a small error can double between the thirds of a window and still be small.)
     """
     if result['status'] != 'ok':
         return 'failed'
@@ -280,7 +281,7 @@ def verdict(result: dict, spec: dict) -> str:
     pos, head = m['position_max_m'], m['heading_max_rad']
     first, last = m['position_max_first_third_m'], m['position_max_last_third_m']
     if not all(math.isfinite(v) for v in (pos, head, first, last)) or \
-            (last > spec['bounds']['position_m'] and last > 2.0 * first):
+            (last > spec['lost_m'] and last > 2.0 * first):
         return 'unstable'
     if pos < spec['bounds']['position_m'] and head < spec['bounds']['heading_rad']:
         return 'holds'
