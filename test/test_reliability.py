@@ -360,6 +360,7 @@ def test_start_order_and_late_nodes_cost_nothing(alone, tmp_path, order):
 def test_planner_publishes_ahead_when_clock_is_silent(tmp_path):
     """A lockstep loop must not deadlock if the planner's /clock reader lost samples."""
     import rclpy
+    from rosgraph_msgs.msg import Clock
     from ship_interfaces.msg import ReferenceState
     from ship_plant.ros_interface import QOS_DATA
     from ship_sil.isolation import claim_domain, release_domain
@@ -372,9 +373,10 @@ def test_planner_publishes_ahead_when_clock_is_silent(tmp_path):
     steps = []
     node.create_subscription(ReferenceState, 'reference', lambda m: steps.append(m.step),
                              QOS_DATA)
+    node.create_publisher(Clock, '/clock', QOS_DATA)  # a plant whose /clock never arrives
     proc, log = _node('ship_planner.planner_node', params, domain, tmp_path)
     try:
-        # Nothing publishes /clock: only the liveness check can move the planner on.
+        # No /clock sample comes: only the liveness check can move the planner on.
         assert _spin_until(ex, lambda: len(steps) >= 20, timeout=30.0)
         t0 = time.monotonic()
         assert _spin_until(ex, lambda: len(steps) >= 80, timeout=10.0), len(steps)

@@ -81,9 +81,7 @@ class ControllerNode(Node):
         self.law = BacksteppingController(cfg['model'], cfg['gains'], cfg['limits'])
         self.period_ns = period_ns(rate)
         self.last_step = int(round(duration * rate)) - 1 if duration else None
-        self.pub_cmd = self.create_publisher(WrenchStamped, TOPIC_COMMAND, QOS_DATA)
-        self.pub_diag = self.create_publisher(ControllerDiagnostics, TOPIC_DIAGNOSTICS,
-                                              QOS_DATA)
+        self.pub_cmd = self.pub_diag = self.sub_ref = None  # made in start()
         self.sub_odom = self.create_subscription(Odometry, TOPIC_ODOM, self.on_odom, QOS_DATA)
         if self.mode != 'external':
             self.subscribe_reference()
@@ -109,19 +107,30 @@ class ControllerNode(Node):
 
     def subscribe_reference(self) -> None:
         """Subscribe to the reference (the planner waits for this subscription)."""
-        self.create_subscription(ReferenceState, TOPIC_REFERENCE, self.on_reference, QOS_DATA)
+        self.sub_ref = self.create_subscription(ReferenceState, TOPIC_REFERENCE,
+                                                self.on_reference, QOS_DATA)
 
     def start(self) -> None:
-        """Wait for the run's subscribers of commands and diagnostics.
+        """Match the inputs, create the outputs, wait for their subscribers.
+
+        Lockstep and realtime: wait until the odometry and reference readers have matched
+        their publishers, and only then create the command publisher. The plant waits for
+        that publisher before its first sample, so no odometry or reference can reach a
+        reader that does not know its publisher yet (such samples are dropped).
 
         External mode: first wait until the odometry subscription has matched the vessel's
         driver, and only then subscribe to the reference. The planner starts the reference
         once this subscription has matched, so the controller hears the vessel from the
         reference's first sample on.
         """
+        wait_for_publishers(self.sub_odom, 1)
         if self.mode == 'external':
-            wait_for_publishers(self.sub_odom, 1)
             self.subscribe_reference()
+        else:
+            wait_for_publishers(self.sub_ref, 1)
+        self.pub_cmd = self.create_publisher(WrenchStamped, TOPIC_COMMAND, QOS_DATA)
+        self.pub_diag = self.create_publisher(ControllerDiagnostics, TOPIC_DIAGNOSTICS,
+                                              QOS_DATA)
         wait_for_subscribers(self, ((self.pub_cmd, self.gates[0]),
                                     (self.pub_diag, self.gates[1])))
 
@@ -222,6 +231,8 @@ class ControllerNode(Node):
 
     def finish(self) -> None:
         """Wait until the plant and recorder have every command."""
+        if self.pub_cmd is None:
+            return
         finish_publishers((self.pub_cmd, self.pub_diag))
         n = self.published + self.zero_commands
         self.get_logger().info(f'published {self.pub_cmd.topic_name}={n} '

@@ -11,7 +11,8 @@ subscriber's reader has matched it back, and a DDS reader that matches late may 
 samples sent in between. If the planner's /clock reader lost the first second of /clock
 that way, the loop would wait for reference 50 and the plant would publish no more /clock: a
 deadlock (seen once in a 100-run campaign). So when no /clock has arrived for ``stall_wall``
-seconds of wall time, the planner publishes ``lookahead`` more samples. The samples do not
+seconds of wall time (before the first one: for three times that since the /clock reader
+matched the plant), the planner publishes ``lookahead`` more samples. The samples do not
 depend on when they are sent, so this changes no result; it is counted (``extended``).
 
 In ``external`` mode (a real or emulated vessel, no /clock, the node clock is the wall clock)
@@ -79,8 +80,11 @@ class PlannerNode(Node):
         self.pub = self.create_publisher(ReferenceState, TOPIC_REFERENCE, QOS_DATA)
         self.last_clock_wall = time.monotonic()
         self.extended = 0
+        self.clock_seen = False
+        self.clock_matched_at = None  # wall time the /clock reader first saw the plant
         if self.mode != 'external':
-            self.create_subscription(Clock, TOPIC_CLOCK, self.on_clock, QOS_LATEST)
+            self.sub_clock = self.create_subscription(Clock, TOPIC_CLOCK, self.on_clock,
+                                                      QOS_LATEST)
             self.create_timer(self.stall_wall / 2, self.on_stall_check,
                               clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self.t0_ns = 0  # stamp of sample 0
@@ -94,7 +98,11 @@ class PlannerNode(Node):
         if self.mode == 'external':
             self.wait_for_vessel()
             self.create_timer(self.planner.period / 2, self.on_timer)
-        self.publish_until(self.lookahead)
+            self.publish_until(self.lookahead)
+        # Lockstep and realtime: the first window goes out with the first /clock, which the
+        # plant sends only once every reader has matched (or, should that /clock be lost,
+        # from the liveness check).
+        self.last_clock_wall = time.monotonic()
 
     def wait_for_vessel(self) -> None:
         """External mode: block until the first odometry; it starts the reference."""
@@ -124,12 +132,28 @@ class PlannerNode(Node):
         self.done = pl.k >= self.steps
 
     def on_clock(self, msg: Clock) -> None:
+        self.clock_seen = True
         self.last_clock_wall = time.monotonic()
         self.publish_until(from_time(msg.clock) // self.period_ns + 1 + self.lookahead)
 
     def on_stall_check(self) -> None:
-        """Publish further ahead when /clock has been silent (see Liveness above)."""
-        if self.done or time.monotonic() - self.last_clock_wall < self.stall_wall:
+        """Publish further ahead when /clock has been silent (see Liveness above).
+
+        Before the first /clock, only once the /clock reader has known the plant for three
+        times stall_wall: the plant sends /clock 0 after its start-up gates, and the first
+        window should not go out before the controller's reader has matched the planner.
+        """
+        now = time.monotonic()
+        if self.done:
+            return
+        if not self.clock_seen:
+            if self.sub_clock.get_publisher_count() == 0:
+                return
+            if self.clock_matched_at is None:
+                self.clock_matched_at = now
+            if now - self.clock_matched_at < 3 * self.stall_wall:
+                return
+        elif now - self.last_clock_wall < self.stall_wall:
             return
         self.last_clock_wall = time.monotonic()
         self.extended += 1

@@ -41,7 +41,7 @@ from ship_plant.ros_interface import (command_of, declare_record, declare_simple
                                       read_record, run_node, stamp_ns, Timing, to_time,
                                       TOPIC_CLOCK,
                                       TOPIC_COMMAND, TOPIC_ODOM, TOPIC_TRUTH,
-                                      wait_for_subscribers)
+                                      wait_for_publishers, wait_for_subscribers)
 
 RECORDS = (('model', ShipParams()), ('initial_state', ShipState()),
            ('disturbance', Disturbance()), ('limits', ActuatorLimits()),
@@ -69,6 +69,12 @@ class PlantNode(Node):
                                      'wait for before the first sample', ge=0),
                       declare_simple(self, 'truth_subscribers', 0, 'subscribers of '
                                      'odom/ground_truth to wait for', ge=0))
+        self.command_publishers = declare_simple(self, 'command_publishers', 1, 'publishers '
+                                                 'of cmd_wrench to wait for (reader side)',
+                                                 ge=0)
+        self.settle = declare_simple(self, 'settle', 0.3, 'wall time given to every reader '
+                                     'to match before sample 0 (start-up only)', 's', ge=0.0,
+                                     le=10.0)
         seed = declare_simple(self, 'seed', 0, 'seed of the disturbances and the odometry '
                               'noise', ge=0, le=2 ** 31 - 1)
         self.timing = Timing(declare_simple(
@@ -92,7 +98,8 @@ class PlantNode(Node):
             self.truth_msg = Odometry()
         self.held = (0.0, 0.0)  # the last command: what the actuators keep on a lost sample
         self.pub_clock = self.create_publisher(Clock, TOPIC_CLOCK, QOS_DATA)
-        self.create_subscription(WrenchStamped, TOPIC_COMMAND, self.on_command, QOS_DATA)
+        self.sub_cmd = self.create_subscription(WrenchStamped, TOPIC_COMMAND, self.on_command,
+                                                QOS_DATA)
         self.odom_msg = Odometry()
         self.clock_msg = Clock()
         self.latest = None  # realtime: (stamp ns, tau_u, tau_r) of the newest command
@@ -103,11 +110,20 @@ class PlantNode(Node):
         self.exit_code = 0
 
     def start(self) -> None:
-        """Wait for the run's subscribers, then publish sample 0."""
+        """Wait for the run's subscribers and the controller, then publish sample 0.
+
+        A publisher counts a subscriber as matched before that subscriber's reader has
+        matched the publisher back, and a reader drops what comes in between (a campaign
+        stalled twice in 130 runs that way). So the plant also waits until its own command
+        reader has matched the controller (which creates its command publisher only after its
+        own readers have matched), then lets the other readers settle for ``settle`` seconds.
+        """
         gates = [(self.pub_odom, self.gates[0]), (self.pub_clock, self.gates[1])]
         if self.pub_truth is not None:
             gates.append((self.pub_truth, self.gates[2]))
         wait_for_subscribers(self, gates)
+        wait_for_publishers(self.sub_cmd, self.command_publishers)
+        time.sleep(self.settle)
         self.publish_sample()
         if self.mode == 'realtime':
             self.create_timer(self.plant.period, self.on_tick)
