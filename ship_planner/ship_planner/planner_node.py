@@ -153,7 +153,7 @@ class PlannerNode(Node):
                 self.clock_matched_at = now
             if now - self.clock_matched_at < 3 * self.stall_wall:
                 return
-        elif now - self.last_clock_wall < self.stall_wall:
+        if now - self.last_clock_wall < self.stall_wall:
             return
         self.last_clock_wall = time.monotonic()
         self.extended += 1

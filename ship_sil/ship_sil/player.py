@@ -108,6 +108,7 @@ def play(args) -> int:
     # Ctrl-C must stop the loop below, not invalidate the context under a publish call.
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGTERM, signal.default_int_handler)
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # even if started with it ignored
     node = Player(conns, qos)
     sent = 0
     try:
