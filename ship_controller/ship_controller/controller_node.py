@@ -81,7 +81,10 @@ class ControllerNode(Node):
         self.law = BacksteppingController(cfg['model'], cfg['gains'], cfg['limits'])
         self.period_ns = period_ns(rate)
         self.last_step = int(round(duration * rate)) - 1 if duration else None
-        self.pub_cmd = self.pub_diag = self.sub_ref = None  # made in start()
+        self.pub_cmd = self.create_publisher(WrenchStamped, TOPIC_COMMAND, QOS_DATA)
+        self.pub_diag = self.create_publisher(ControllerDiagnostics, TOPIC_DIAGNOSTICS,
+                                              QOS_DATA)
+        self.sub_ref = None
         self.sub_odom = self.create_subscription(Odometry, TOPIC_ODOM, self.on_odom, QOS_DATA)
         if self.mode != 'external':
             self.subscribe_reference()
@@ -111,26 +114,20 @@ class ControllerNode(Node):
                                                 self.on_reference, QOS_DATA)
 
     def start(self) -> None:
-        """Match the inputs, create the outputs, wait for their subscribers.
-
-        Lockstep and realtime: wait until the odometry and reference readers have matched
-        their publishers, and only then create the command publisher. The plant waits for
-        that publisher before its first sample, so no odometry or reference can reach a
-        reader that does not know its publisher yet (such samples are dropped).
+        """Wait for the run's subscribers of commands and diagnostics.
 
         External mode: first wait until the odometry subscription has matched the vessel's
         driver, and only then subscribe to the reference. The planner starts the reference
         once this subscription has matched, so the controller hears the vessel from the
         reference's first sample on.
+
+        (Endpoints are otherwise all made in the constructor: one created late is announced
+        to the other processes with the next discovery heartbeat, measured up to 3 s later,
+        which a realtime run cannot wait for.)
         """
-        wait_for_publishers(self.sub_odom, 1)
         if self.mode == 'external':
+            wait_for_publishers(self.sub_odom, 1)
             self.subscribe_reference()
-        else:
-            wait_for_publishers(self.sub_ref, 1)
-        self.pub_cmd = self.create_publisher(WrenchStamped, TOPIC_COMMAND, QOS_DATA)
-        self.pub_diag = self.create_publisher(ControllerDiagnostics, TOPIC_DIAGNOSTICS,
-                                              QOS_DATA)
         wait_for_subscribers(self, ((self.pub_cmd, self.gates[0]),
                                     (self.pub_diag, self.gates[1])))
 
@@ -231,8 +228,6 @@ class ControllerNode(Node):
 
     def finish(self) -> None:
         """Wait until the plant and recorder have every command."""
-        if self.pub_cmd is None:
-            return
         finish_publishers((self.pub_cmd, self.pub_diag))
         n = self.published + self.zero_commands
         self.get_logger().info(f'published {self.pub_cmd.topic_name}={n} '

@@ -98,10 +98,12 @@ class PlannerNode(Node):
         if self.mode == 'external':
             self.wait_for_vessel()
             self.create_timer(self.planner.period / 2, self.on_timer)
+        if self.mode != 'lockstep':
             self.publish_until(self.lookahead)
-        # Lockstep and realtime: the first window goes out with the first /clock, which the
-        # plant sends only once every reader has matched (or, should that /clock be lost,
-        # from the liveness check).
+        # Lockstep: the first window goes out with the first /clock, which the plant sends
+        # only once its gates are met and the readers have had time to match (or, should that
+        # /clock be lost, from the liveness check). A realtime plant does not wait for the
+        # reference, so there it goes out at once.
         self.last_clock_wall = time.monotonic()
 
     def wait_for_vessel(self) -> None:

@@ -115,8 +115,8 @@ class PlantNode(Node):
         A publisher counts a subscriber as matched before that subscriber's reader has
         matched the publisher back, and a reader drops what comes in between (a campaign
         stalled twice in 130 runs that way). So the plant also waits until its own command
-        reader has matched the controller (which creates its command publisher only after its
-        own readers have matched), then lets the other readers settle for ``settle`` seconds.
+        reader has matched the controller, then gives the other readers ``settle`` seconds
+        to match theirs; the planner's /clock link has a liveness check of its own.
         """
         gates = [(self.pub_odom, self.gates[0]), (self.pub_clock, self.gates[1])]
         if self.pub_truth is not None:
