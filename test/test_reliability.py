@@ -258,23 +258,31 @@ def test_plant_never_integrates_garbage_and_enforces_limits(tmp_path):
     from geometry_msgs.msg import WrenchStamped
     from nav_msgs.msg import Odometry
     from ship_plant.plant import ActuatorLimits, Plant
-    from ship_plant.ros_interface import QOS_DATA, state_of, wrench
+    from ship_plant.ros_interface import QOS_DATA, QOS_READY, state_of, wrench
     from ship_sil.isolation import claim_domain, release_domain
     from ship_sil.launch import node_parameters
     from ship_sil.scenario import BUILTIN
+    from std_msgs.msg import String
     sc = BUILTIN['paper'].with_(limits=ActuatorLimits(tau_u_max=50.0, tau_r_max=5.0),
                                 duration=1.0)
     params = node_parameters(sc, False, 'lockstep')['plant']
-    params.update(odom_subscribers=1, clock_subscribers=0)
+    params.update(odom_subscribers=1, clock_subscribers=0, ready_nodes='probe')
     domain = claim_domain()
     proc, log = _node('ship_plant.plant_node', params, domain, tmp_path)
     ctx, node, ex = _probe(domain)
     odom = {}
     try:
-        node.create_subscription(Odometry, 'odom', lambda m: odom.__setitem__(
+        sub = node.create_subscription(Odometry, 'odom', lambda m: odom.__setitem__(
             m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, state_of(m)), QOS_DATA)
         pub = node.create_publisher(WrenchStamped, 'cmd_wrench', QOS_DATA)
-        assert _spin_until(ex, lambda: 0 in odom and pub.get_subscription_count())
+        ready = node.create_publisher(String, 'sil/ready', QOS_READY)
+
+        def started():  # the probe's half of the start-up handshake, as a reader node's
+            if sub.get_publisher_count() and not odom:
+                ready.publish(String(data='probe'))
+            return 0 in odom and pub.get_subscription_count()
+
+        assert _spin_until(ex, started)
         commands = [(float('nan'), 1.0), (1e12, 0.0), (1000.0, -1000.0), (20.0, 1.0)]
         for k, (tau_u, tau_r) in enumerate(commands):
             pub.publish(wrench(k * 20_000_000, tau_u, tau_r))
@@ -282,6 +290,7 @@ def test_plant_never_integrates_garbage_and_enforces_limits(tmp_path):
     finally:
         proc.send_signal(signal.SIGINT)
         proc.wait(30)
+        node.destroy_node()
         rclpy.shutdown(context=ctx)
         release_domain(domain)
     # What the plant must have applied: zero for the garbage, clipped to the limits.
@@ -357,34 +366,59 @@ def test_start_order_and_late_nodes_cost_nothing(alone, tmp_path, order):
     assert _payloads(tmp_path / 'bag') == alone
 
 
-def test_planner_publishes_ahead_when_clock_is_silent(tmp_path):
-    """A lockstep loop must not deadlock if the planner's /clock reader lost samples."""
+def test_plant_waits_for_every_reader_node_before_sample_zero(tmp_path):
+    """Sample 0 goes out only after every named reader node has said it is ready."""
     import rclpy
+    from geometry_msgs.msg import WrenchStamped
+    from nav_msgs.msg import Odometry
     from rosgraph_msgs.msg import Clock
-    from ship_interfaces.msg import ReferenceState
-    from ship_plant.ros_interface import QOS_DATA
+    from ship_plant.ros_interface import QOS_DATA, QOS_READY
     from ship_sil.isolation import claim_domain, release_domain
     from ship_sil.launch import node_parameters
     from ship_sil.scenario import BUILTIN
-    params = node_parameters(BUILTIN['paper'].with_(duration=10.0), False, 'lockstep')['planner']
-    params.update(reference_subscribers=1, lookahead=20, stall_wall=0.3)
+    from std_msgs.msg import String
+    params = node_parameters(BUILTIN['paper'].with_(duration=10.0), False, 'lockstep')['plant']
+    assert params['ready_nodes'] == 'planner,controller'
+    params.update(clock_subscribers=1)
     domain = claim_domain()
     ctx, node, ex = _probe(domain)
-    steps = []
-    node.create_subscription(ReferenceState, 'reference', lambda m: steps.append(m.step),
-                             QOS_DATA)
-    node.create_publisher(Clock, '/clock', QOS_DATA)  # a plant whose /clock never arrives
-    proc, log = _node('ship_planner.planner_node', params, domain, tmp_path)
+    clock, odom = [], []
+    node.create_subscription(Clock, '/clock', clock.append, QOS_DATA)
+    node.create_subscription(Odometry, 'odom', odom.append, QOS_DATA)
+    cmd = node.create_publisher(WrenchStamped, 'cmd_wrench', QOS_DATA)
+    ready = node.create_publisher(String, 'sil/ready', QOS_READY)
+    proc, log = _node('ship_plant.plant_node', params, domain, tmp_path)
     try:
-        # No /clock sample comes: only the liveness check can move the planner on.
-        assert _spin_until(ex, lambda: len(steps) >= 20, timeout=30.0)
-        t0 = time.monotonic()
-        assert _spin_until(ex, lambda: len(steps) >= 80, timeout=10.0), len(steps)
-        waited = time.monotonic() - t0
+        # Every other gate of the plant is met (its writers and its command reader have
+        # matched this probe); only the word from the controller is missing.
+        assert _spin_until(ex, lambda: cmd.get_subscription_count() == 1)
+        ready.publish(String(data='planner'))
+        assert not _spin_until(ex, lambda: clock or odom, timeout=3.0)
+        ready.publish(String(data='controller'))
+        assert _spin_until(ex, lambda: clock and odom, timeout=20.0)
     finally:
         proc.send_signal(signal.SIGINT)
         proc.wait(30)
+        node.destroy_node()  # its ready words are kept for late readers: take them away
         rclpy.shutdown(context=ctx)
         release_domain(domain)
-    assert steps[:80] == list(range(80))  # in order, none twice
-    assert 0.6 < waited < 5.0, waited  # three extensions of 20 samples, 0.3 s apart
+    assert (clock[0].clock.sec, clock[0].clock.nanosec) == (0, 0)
+    assert 'start-up: every reader matched' in log.read_text()
+
+
+def test_plant_names_the_reader_that_never_became_ready(tmp_path):
+    from ship_sil.isolation import claim_domain, release_domain
+    from ship_sil.launch import node_parameters
+    from ship_sil.scenario import BUILTIN
+    params = node_parameters(BUILTIN['paper'].with_(duration=10.0), False, 'lockstep')['plant']
+    params.update(odom_subscribers=0, clock_subscribers=0, command_publishers=0,
+                  startup_timeout=2.0)
+    domain = claim_domain()
+    try:
+        proc, log = _node('ship_plant.plant_node', params, domain, tmp_path)
+        assert proc.wait(30) == 1
+    finally:
+        release_domain(domain)
+    text = log.read_text()
+    assert 'start-up failed: /ship/sil/ready: no word from controller, planner within 2 s' in text
+    assert 'Traceback' not in text

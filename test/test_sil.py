@@ -119,15 +119,14 @@ def test_realtime_mode_paces_to_the_wall_clock(tmp_path):
     # The plant and planner publish every sample, and the bag has all of them.
     for topic in ('/clock', '/ship/odom', '/ship/reference'):
         assert counts[topic] == 200, proc.stdout
-    # Every command the controller published is in the bag. KNOWN DEFECT (open): a realtime
-    # run does not wait for the controller, and in some CI runs a reader matched its writer
-    # up to about 3 s late (one DDS discovery heartbeat), so the first seconds went
-    # unanswered (52 and 65 of 200 commands). Until start-up waits for every reader, this
-    # checks that the loop closed for at least the last quarter of the run.
+    # Every odometry sample is answered, and every answer is in the bag. The plant starts
+    # only when every reader has matched its writers, so nothing of the start is lost; the
+    # planner's first window goes out with /clock 0, and odometry 0 (sent at the same moment)
+    # may reach the controller before reference 0 does: that one sample may go unanswered.
     pattern = r'(\S+)\s+\d+ messages recorded, (\d+) published'
     published = {t: int(n) for t, n in re.findall(pattern, proc.stdout)}
     for topic in ('/ship/cmd_wrench', '/ship/controller/diagnostics'):
-        assert counts[topic] == published[topic] >= 50, proc.stdout
+        assert counts[topic] == published[topic] >= 199, proc.stdout
 
 
 def test_bad_arguments_exit_2_without_traceback(tmp_path):

@@ -40,13 +40,13 @@ from ship_planner.ros_messages import reference_of
 from ship_plant.config import from_dict
 from ship_plant.model import ShipParams
 from ship_plant.plant import ActuatorLimits
-from ship_plant.ros_interface import (declare_record, declare_simple,
-                                      finish_publishers, from_time, period_ns,
-                                      plausible_command, plausible_reference, plausible_state,
-                                      QOS_DATA,
-                                      read_record, run_node, state_of, Timing, TOPIC_COMMAND,
-                                      TOPIC_DIAGNOSTICS, TOPIC_ODOM, TOPIC_REFERENCE,
-                                      wait_for_publishers, wait_for_subscribers, wrench)
+from ship_plant.ros_interface import (declare_record, declare_simple, finish_publishers,
+                                      from_time, period_ns, plausible_command,
+                                      plausible_reference, plausible_state, QOS_DATA,
+                                      read_record, ReadySignal, run_node, state_of, Timing,
+                                      TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_ODOM,
+                                      TOPIC_REFERENCE, wait_for_publishers,
+                                      wait_for_subscribers, wrench)
 
 RECORDS = (('model', ShipParams()), ('gains', Gains()), ('limits', ActuatorLimits()))
 
@@ -86,8 +86,10 @@ class ControllerNode(Node):
                                               QOS_DATA)
         self.sub_ref = None
         self.sub_odom = self.create_subscription(Odometry, TOPIC_ODOM, self.on_odom, QOS_DATA)
+        self.ready = None
         if self.mode != 'external':
             self.subscribe_reference()
+            self.ready = ReadySignal(self)
         self.refs = {}  # lockstep: stamp ns -> (step, Reference), waiting for their odometry
         self.states = {}  # lockstep: stamp ns -> state, waiting for their reference
         self.queue = deque()  # realtime/external: (stamp ns, step, Reference), oldest first
@@ -114,7 +116,11 @@ class ControllerNode(Node):
                                                 self.on_reference, QOS_DATA)
 
     def start(self) -> None:
-        """Wait for the run's subscribers of commands and diagnostics.
+        """Wait for the run's subscribers of commands and diagnostics; report ready.
+
+        With a simulated plant: once the odometry and reference readers have matched their
+        writers, say so on ``sil/ready``; the plant's sample 0 waits for it
+        (ship_plant.ros_interface, Start-up).
 
         External mode: first wait until the odometry subscription has matched the vessel's
         driver, and only then subscribe to the reference. The planner starts the reference
@@ -130,11 +136,17 @@ class ControllerNode(Node):
             self.subscribe_reference()
         wait_for_subscribers(self, ((self.pub_cmd, self.gates[0]),
                                     (self.pub_diag, self.gates[1])))
+        if self.ready is not None:  # a simulated plant waits for this (see the handshake)
+            wait_for_publishers(self.sub_odom, 1)
+            wait_for_publishers(self.sub_ref, 1)
+            self.ready.send()
 
     # The two rejection branches below log from separate call sites on purpose: rclpy throttles
     # per call site, and a shared helper would let one kind of rejection hide the other.
     def on_odom(self, msg: Odometry) -> None:
         self.t_odom = time.perf_counter()
+        if self.ready is not None and self.ready.timer is not None:
+            self.ready.stop()
         state = state_of(msg)
         if not plausible_state(*state):
             self.counts['rejected_odom'] += 1

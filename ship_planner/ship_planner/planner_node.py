@@ -6,14 +6,14 @@ t_k = k * period. The reference does not depend on the ship, so the planner runs
 odometry k arrives, and the planner stays off the lockstep critical path. It stops after the
 last step of ``duration``.
 
-Liveness (lockstep and realtime): a publisher counts a subscriber as matched before that
-subscriber's reader has matched it back, and a DDS reader that matches late may drop the
-samples sent in between. If the planner's /clock reader lost the first second of /clock
-that way, the loop would wait for reference 50 and the plant would publish no more /clock: a
-deadlock (seen once in a 100-run campaign). So when no /clock has arrived for ``stall_wall``
-seconds of wall time (before the first one: for three times that since the /clock reader
-matched the plant), the planner publishes ``lookahead`` more samples. The samples do not
-depend on when they are sent, so this changes no result; it is counted (``extended``).
+Start-up (lockstep and realtime): the planner says on ``sil/ready`` when its /clock reader has
+matched the plant, and the plant sends /clock 0 only when every reader node has (see
+ship_plant.ros_interface, Start-up); the first window goes out with that /clock. Nothing
+else moves the planner on: with both ends of every link matched before the first sample, a
+RELIABLE, KEEP_ALL /clock loses nothing. (An earlier wall-clock liveness check, which
+published further ahead after 0.5 s of /clock silence, was removed: it fired while slow
+discovery still held the handshake, finished short runs early, and took the planner's
+endpoints away from readers that had not matched them yet.)
 
 In ``external`` mode (a real or emulated vessel, no /clock, the node clock is the wall clock)
 the reference starts when the vessel does: the planner waits up to ``odom_timeout`` for the
@@ -22,10 +22,8 @@ on the node clock keeps ``lookahead`` samples published ahead of now.
 """
 
 import sys
-import time
 
 from nav_msgs.msg import Odometry
-from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from ship_interfaces.msg import ReferenceState
@@ -36,8 +34,9 @@ from ship_plant.config import from_dict
 from ship_plant.model import ShipParams
 from ship_plant.ros_interface import (declare_record, declare_simple, finish_publishers,
                                       from_time, period_ns, QOS_DATA, QOS_LATEST, read_record,
-                                      run_node, stamp_ns, TOPIC_CLOCK, TOPIC_ODOM,
-                                      TOPIC_REFERENCE, wait_for_subscribers)
+                                      ReadySignal, run_node, stamp_ns, TOPIC_CLOCK,
+                                      TOPIC_ODOM, TOPIC_REFERENCE, wait_for_publishers,
+                                      wait_for_subscribers)
 
 
 class PlannerNode(Node):
@@ -61,9 +60,6 @@ class PlannerNode(Node):
                                    choices=('lockstep', 'realtime', 'external'))
         self.odom_timeout = declare_simple(self, 'odom_timeout', 30.0, 'external: how long to '
                                            'wait for the first odometry', 's', gt=0.0)
-        self.stall_wall = declare_simple(self, 'stall_wall', 0.5, 'lockstep and realtime: '
-                                         'publish further ahead after this long without '
-                                         '/clock (wall time; liveness only)', 's', gt=0.0)
         kind = declare_simple(self, 'path.kind', Sinusoid.kind, 'kind of path',
                               choices=tuple(PATHS))
         declare_record(self, 'model.', ShipParams())
@@ -78,33 +74,31 @@ class PlannerNode(Node):
         self.steps = int(round(duration * rate))
         self.planner = Planner(model, path, 1.0 / rate, substeps, init=init)
         self.pub = self.create_publisher(ReferenceState, TOPIC_REFERENCE, QOS_DATA)
-        self.last_clock_wall = time.monotonic()
-        self.extended = 0
-        self.clock_seen = False
-        self.clock_matched_at = None  # wall time the /clock reader first saw the plant
         if self.mode != 'external':
             self.sub_clock = self.create_subscription(Clock, TOPIC_CLOCK, self.on_clock,
                                                       QOS_LATEST)
-            self.create_timer(self.stall_wall / 2, self.on_stall_check,
-                              clock=RosClock(clock_type=ClockType.STEADY_TIME))
+            self.ready = ReadySignal(self)
         self.t0_ns = 0  # stamp of sample 0
         self.msg = ReferenceState()
         self.done = False
         self.exit_code = 0
 
     def start(self) -> None:
-        """Wait for the run's subscribers, then publish the first lookahead window."""
+        """Wait for the run's subscribers; with a plant, report the /clock reader ready.
+
+        With a simulated plant (lockstep, realtime) the first window goes out with the first
+        /clock, which the plant sends only when every reader of the run, this one included,
+        has matched its writers (ship_plant.ros_interface, Start-up). External mode: the
+        reference starts at the vessel's first odometry.
+        """
         wait_for_subscribers(self, ((self.pub, self.gate),))
         if self.mode == 'external':
             self.wait_for_vessel()
             self.create_timer(self.planner.period / 2, self.on_timer)
-        if self.mode != 'lockstep':
             self.publish_until(self.lookahead)
-        # Lockstep: the first window goes out with the first /clock, which the plant sends
-        # only once its gates are met and the readers have had time to match (or, should that
-        # /clock be lost, from the liveness check). A realtime plant does not wait for the
-        # reference, so there it goes out at once.
-        self.last_clock_wall = time.monotonic()
+        else:
+            wait_for_publishers(self.sub_clock, 1)
+            self.ready.send()
 
     def wait_for_vessel(self) -> None:
         """External mode: block until the first odometry; it starts the reference."""
@@ -134,41 +128,13 @@ class PlannerNode(Node):
         self.done = pl.k >= self.steps
 
     def on_clock(self, msg: Clock) -> None:
-        self.clock_seen = True
-        self.last_clock_wall = time.monotonic()
+        self.ready.stop()
         self.publish_until(from_time(msg.clock) // self.period_ns + 1 + self.lookahead)
-
-    def on_stall_check(self) -> None:
-        """Publish further ahead when /clock has been silent (see Liveness above).
-
-        Before the first /clock, only once the /clock reader has known the plant for three
-        times stall_wall: the plant sends /clock 0 after its start-up gates, and the first
-        window should not go out before the controller's reader has matched the planner.
-        """
-        now = time.monotonic()
-        if self.done:
-            return
-        if not self.clock_seen:
-            if self.sub_clock.get_publisher_count() == 0:
-                return
-            if self.clock_matched_at is None:
-                self.clock_matched_at = now
-            if now - self.clock_matched_at < 3 * self.stall_wall:
-                return
-        if now - self.last_clock_wall < self.stall_wall:
-            return
-        self.last_clock_wall = time.monotonic()
-        self.extended += 1
-        self.publish_until(self.planner.k + self.lookahead)
 
     def finish(self) -> None:
         """Wait until the controller and recorder have every sample."""
         finish_publishers((self.pub,), timeout=60.0)
         self.get_logger().info(f'published {self.pub.topic_name}={self.planner.k}')
-        if self.extended:
-            self.get_logger().info(f'went {self.lookahead} samples further ahead '
-                                   f'{self.extended} times after /clock was silent for '
-                                   f'{self.stall_wall:g} s')
 
 
 def main(args=None) -> int:

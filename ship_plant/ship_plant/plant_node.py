@@ -38,10 +38,9 @@ from ship_plant.plant import ActuatorLimits, Disturbance, Plant, ShipState
 from ship_plant.ros_interface import (command_of, declare_record, declare_simple,
                                       finish_publishers, from_time, MAX_EFFORT, odometry,
                                       period_ns, plausible_command, QOS_DATA,
-                                      read_record, run_node, stamp_ns, Timing, to_time,
-                                      TOPIC_CLOCK,
-                                      TOPIC_COMMAND, TOPIC_ODOM, TOPIC_TRUTH,
-                                      wait_for_publishers, wait_for_subscribers)
+                                      read_record, ReadyGate, run_node, stamp_ns, Timing,
+                                      to_time, TOPIC_CLOCK, TOPIC_COMMAND, TOPIC_ODOM,
+                                      TOPIC_TRUTH, wait_for_publishers, wait_for_subscribers)
 
 RECORDS = (('model', ShipParams()), ('initial_state', ShipState()),
            ('disturbance', Disturbance()), ('limits', ActuatorLimits()),
@@ -72,9 +71,12 @@ class PlantNode(Node):
         self.command_publishers = declare_simple(self, 'command_publishers', 1, 'publishers '
                                                  'of cmd_wrench to wait for (reader side)',
                                                  ge=0)
-        self.settle = declare_simple(self, 'settle', 0.3, 'wall time given to every reader '
-                                     'to match before sample 0 (start-up only)', 's', ge=0.0,
-                                     le=10.0)
+        ready = declare_simple(self, 'ready_nodes', '', 'comma-separated names of the nodes '
+                               'whose word on sil/ready (their readers have matched) sample 0 '
+                               'waits for; empty: none')
+        self.ready = ReadyGate(self, [n.strip() for n in ready.split(',') if n.strip()])
+        self.startup_timeout = declare_simple(self, 'startup_timeout', 20.0, 'how long the '
+                                              'start-up gates may take', 's', gt=0.0)
         seed = declare_simple(self, 'seed', 0, 'seed of the disturbances and the odometry '
                               'noise', ge=0, le=2 ** 31 - 1)
         self.timing = Timing(declare_simple(
@@ -110,20 +112,24 @@ class PlantNode(Node):
         self.exit_code = 0
 
     def start(self) -> None:
-        """Wait for the run's subscribers and the controller, then publish sample 0.
+        """Wait until every link of the run has matched at both ends, then publish sample 0.
 
-        A publisher counts a subscriber as matched before that subscriber's reader has
-        matched the publisher back, and a reader drops what comes in between (a campaign
-        stalled twice in 130 runs that way). So the plant also waits until its own command
-        reader has matched the controller, then gives the other readers ``settle`` seconds
-        to match theirs; the planner's /clock link has a liveness check of its own.
+        The plant's writers must count their subscribers (writer side), its command reader
+        must have matched the controller, and every reader node named in ``ready_nodes``
+        must have said on ``sil/ready`` that its readers have matched their writers
+        (ship_plant.ros_interface, Start-up). Then no sample of the run can be dropped by a
+        reader that does not know its writer yet.
         """
         gates = [(self.pub_odom, self.gates[0]), (self.pub_clock, self.gates[1])]
         if self.pub_truth is not None:
             gates.append((self.pub_truth, self.gates[2]))
-        wait_for_subscribers(self, gates)
-        wait_for_publishers(self.sub_cmd, self.command_publishers)
-        time.sleep(self.settle)
+        t0 = time.monotonic()
+        wait_for_subscribers(self, gates, self.startup_timeout)
+        wait_for_publishers(self.sub_cmd, self.command_publishers, self.startup_timeout)
+        own = time.monotonic() - t0
+        waited = self.ready.wait(self.executor, self.startup_timeout)
+        self.get_logger().info(f'start-up: every reader matched ({own:.2f} s for the links of the '
+                               f'plant, then {waited:.2f} s for the reader nodes)')
         self.publish_sample()
         if self.mode == 'realtime':
             self.create_timer(self.plant.period, self.on_tick)

@@ -16,6 +16,7 @@ topic                         type                              publisher   subs
 ``controller/diagnostics``    ship_interfaces/ControllerDiag..  controller  recorder
 ``/clock``                    rosgraph_msgs/msg/Clock           plant       every node
 ``nmea/status``               diagnostic_msgs/DiagnosticArray   NMEA drv.   recorder
+``sil/ready``                 std_msgs/msg/String               readers     plant
 ============================  ================================  ==========  ==================
 
 (*) only when the scenario's odometry is imperfect (noise, dropouts): the true state.
@@ -29,6 +30,16 @@ must store: RELIABLE so none is dropped, KEEP_ALL so a slow reader (the recorder
 back-pressure instead of losing samples, VOLATILE because late joiners are excluded by the
 start-up gate (:func:`wait_for_subscribers`), not by replaying history. ``/clock`` is published
 the same way; its readers that only need the latest time use :data:`QOS_LATEST`.
+
+Start-up: no sample may be sent before both ends of every link have matched. A writer
+counting a reader (:func:`wait_for_subscribers`) is not enough: DDS discovery is two one-way
+announcements, and a reader may learn of a writer up to one discovery heartbeat (about 3 s
+with Fast DDS) after the writer learned of it; a RELIABLE writer then sends to a reader that
+drops the data as coming from an unknown writer. So every node that reads the loop's
+topics waits until its own readers have matched their writers
+(:func:`wait_for_publishers`) and then says so on ``sil/ready`` (:class:`ReadySignal`,
+TRANSIENT_LOCAL, so it reaches the plant however late the plant's reader matches); the plant
+publishes sample 0 only when every reader node of the run has (:class:`ReadyGate`).
 
 Time: sample k of a run is stamped t_k = k * period, computed in integer nanoseconds
 (:func:`stamp_ns`), so stamps match exactly between nodes and a command is matched to its
@@ -47,10 +58,11 @@ from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
+from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
 from ship_plant.config import check_value, ConfigError, Spec, spec_of
 from ship_plant.frames import BODY_FRAME, quaternion_from_yaw, WORLD_FRAME, yaw_from_quaternion
+from std_msgs.msg import String
 
 TOPIC_ODOM = 'odom'
 TOPIC_TRUTH = 'odom/ground_truth'
@@ -59,12 +71,18 @@ TOPIC_REFERENCE = 'reference'
 TOPIC_DIAGNOSTICS = 'controller/diagnostics'
 TOPIC_CLOCK = '/clock'
 TOPIC_NMEA_STATUS = 'nmea/status'
+TOPIC_READY = 'sil/ready'
 
 QOS_DATA = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 QOS_LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
+
+#: The start-up handshake: kept for late readers (one sample per writer).
+QOS_READY = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 NS_PER_S = 1_000_000_000
 
@@ -259,6 +277,77 @@ def wait_for_publishers(subscription, count: int, timeout: float = 30.0) -> None
             raise TimeoutError(f'{subscription.topic_name}: {subscription.get_publisher_count()} '
                                f'of {count} publishers matched within {timeout:g} s')
         time.sleep(0.002)
+
+
+class ReadySignal:
+    """A reader node's half of the start-up handshake (see the module documentation).
+
+    Made in the node's constructor, with its other endpoints (an endpoint created later is
+    announced to the other processes only with the next discovery heartbeat). The word is
+    repeated every ``repeat`` seconds of steady time until the node's first sample arrives
+    (:meth:`stop`): the plant's reader may not have matched this writer yet when the word is
+    first sent, and measured here, even TRANSIENT_LOCAL did not always deliver such a sample
+    (in about 1 run in 6, none came within 20 s).
+    """
+
+    def __init__(self, node, repeat: float = 0.1):
+        self.node = node
+        self.msg = String(data=node.get_name())
+        self.pub = node.create_publisher(String, TOPIC_READY, QOS_READY)
+        self.repeat = repeat
+        self.timer = None
+        self.sent = False
+
+    def send(self) -> None:
+        """Say that every reader of this node has matched its writers; repeat until stop()."""
+        if self.sent:
+            return
+        self.pub.publish(self.msg)
+        self.sent = True
+        self.node.get_logger().info(f'start-up: readers matched; said so on '
+                                    f'{self.pub.topic_name}')
+        self.timer = self.node.create_timer(self.repeat, lambda: self.pub.publish(self.msg),
+                                            clock=RosClock(clock_type=ClockType.STEADY_TIME))
+
+    def stop(self) -> None:
+        """Stop repeating the word (the node's first sample came: the plant has started)."""
+        if self.timer is not None:
+            self.timer.cancel()
+            self.node.destroy_timer(self.timer)
+            self.timer = None
+
+
+class ReadyGate:
+    """The plant's half of the handshake: waits for ``sil/ready`` from the named nodes."""
+
+    def __init__(self, node, names):
+        self.expected = set(names)
+        self.heard = set()
+        self.sub = node.create_subscription(String, TOPIC_READY,
+                                            lambda m: self.heard.add(m.data), QOS_READY)
+
+    def missing(self) -> list:
+        """Return the names of the expected nodes not heard yet, sorted."""
+        return sorted(self.expected - self.heard)
+
+    def wait(self, executor, timeout: float = 30.0) -> float:
+        """Spin executor until every expected node has said it is ready; return the wait [s].
+
+        Called from start(), before the first sample: the only callbacks that can run are
+        this gate's (nothing else has been sent to the node yet).
+        """
+        start = time.monotonic()
+        deadline = start + timeout
+        while self.missing():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'{self.sub.topic_name}: no word from '
+                                   f'{", ".join(self.missing())} within {timeout:g} s (not '
+                                   f'running, or its subscriptions have not matched their '
+                                   f'publishers; {self.sub.get_publisher_count()} writers of '
+                                   f'{self.sub.topic_name} matched, heard from '
+                                   f'{", ".join(sorted(self.heard)) or "none"})')
+            executor.spin_once(timeout_sec=0.01)
+        return time.monotonic() - start
 
 
 def finish_publishers(publishers, timeout: float = 10.0) -> bool:

@@ -64,6 +64,7 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
             **common, 'substeps': s.plant_substeps, 'mode': mode,
             'report_timing': report_timing,
             'odom_subscribers': 1 + rec, 'seed': s.seed,
+            'ready_nodes': ','.join(['planner', 'controller'] + ['recorder'] * rec),
             'truth_subscribers': rec if s.odometry.active else 0,
             'clock_subscribers': sum(n for node, n in CLOCK_SUBSCRIPTIONS.items()
                                      if record or node != 'recorder'),
@@ -98,7 +99,7 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
         params['recorder'] = {
             'use_sim_time': sim_time,
             'topics': [f'{name}|{tp}' for name, tp in topics],
-            'output': str(bag),
+            'output': str(bag), 'announce_ready': sim_time,
             'custom_data': json.dumps(custom_data or {}),
         }
     return params

@@ -27,7 +27,7 @@ import rclpy
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
-from ship_plant.ros_interface import (declare_simple, make_executor, QOS_DATA,
+from ship_plant.ros_interface import (declare_simple, make_executor, QOS_DATA, ReadySignal,
                                       TOPIC_DIAGNOSTICS, TOPIC_REFERENCE)
 
 from ship_sil.bag import BagWriter, qos_dicts
@@ -53,6 +53,11 @@ class RecorderNode(Node):
         self.custom = json.loads(declare_simple(self, 'custom_data', '{}', 'JSON object '
                                                 'stored in the bag (scenario, revision, ...)'))
         self.writer = BagWriter(output, self.custom)
+        # With a simulated plant, sample 0 waits until this recorder's readers have matched
+        # their writers (ship_plant.ros_interface, Start-up), so it misses nothing.
+        self.ready = ReadySignal(self) if declare_simple(
+            self, 'announce_ready', False, 'say on sil/ready when every subscription has '
+            'matched its publisher') else None
         self.entries = []  # [subscription, type, channel id or None, count]
         self.diag_raw = None
         self.clock_ns = None
@@ -68,6 +73,12 @@ class RecorderNode(Node):
         self.total = 0
         self.first_wall = self.last_wall = None  # for the reported stepping time only
 
+    def check_ready(self) -> None:
+        """Send the ready word once every subscription has matched a publisher."""
+        if self.ready is not None and not self.ready.sent and all(
+                e[0].get_publisher_count() > 0 for e in self.entries):
+            self.ready.send()
+
     def _channel(self, i: int) -> int:
         sub, type_name, cid, _ = self.entries[i]
         if cid is None:
@@ -81,6 +92,8 @@ class RecorderNode(Node):
         self.last_wall = time.monotonic()
         if self.first_wall is None:
             self.first_wall = self.last_wall
+            if self.ready is not None:
+                self.ready.stop()
         sec, nsec = _STAMP.unpack_from(data, 4)
         ns = sec * 1_000_000_000 + nsec
         entry = self.entries[i]
@@ -133,7 +146,9 @@ def main(args=None) -> int:
         print(json.dumps({'ready': True}), flush=True)
         last = time.monotonic()
         while not stop:
-            executor.spin_once(timeout_sec=0.1)
+            node.check_ready()
+            executor.spin_once(timeout_sec=0.01 if node.ready and not node.ready.sent
+                               else 0.1)
             if time.monotonic() - last > 0.5:  # wall time: display and flushing only
                 last = time.monotonic()
                 node.writer.flush()
