@@ -1,5 +1,6 @@
 """Shared fixtures of the test suite."""
 
+import os
 from pathlib import Path
 import sys
 
@@ -7,6 +8,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / 'scripts'))  # for `import _env`
+# The tests' own nodes and probes use the Fast DDS profile of the runs (ship_sil.isolation).
+os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE',
+                      str(ROOT / 'ship_sil' / 'ship_sil' / 'fastdds_profile.xml'))
 
 
 @pytest.fixture(scope='session')

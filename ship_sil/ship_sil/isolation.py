@@ -15,6 +15,8 @@ from pathlib import Path
 import tempfile
 
 DOMAIN_IDS = range(1, 102)
+#: Fast DDS participant defaults of every run: faster re-announcement (see the file).
+FASTDDS_PROFILE = Path(__file__).with_name('fastdds_profile.xml')
 LOCK_DIR = Path(tempfile.gettempdir()) / 'ship-sil-domains'
 
 _held = {}  # domain id -> open lock file; kept referenced so the lock lives as long as we do
@@ -60,10 +62,14 @@ def release_domain(domain: int) -> None:
 def isolated_env(base: dict = None) -> dict:
     """Return a copy of base (os.environ) with a domain of its own and host-local discovery.
 
+    Also points Fast DDS at :data:`FASTDDS_PROFILE` (participants re-announce every 0.25 s),
+    unless ``FASTRTPS_DEFAULT_PROFILES_FILE`` is set already.
+
     An explicit ``ROS_DOMAIN_ID`` in base is kept: the user asked for it.
     """
     env = dict(os.environ if base is None else base)
     if not env.get('ROS_DOMAIN_ID'):
         env['ROS_DOMAIN_ID'] = str(claim_domain())
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(FASTDDS_PROFILE))
     return env

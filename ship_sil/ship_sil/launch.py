@@ -39,9 +39,16 @@ RECORDED = (
 #: Recorded in external mode too: the NMEA driver's counters (an empty channel with other
 #: drivers).
 RECORDED_EXTERNAL = ((TOPIC_NMEA_STATUS, 'diagnostic_msgs/msg/DiagnosticArray'),)
-#: /clock subscriptions per node: rclpy's time source (use_sim_time) makes one in every node
-#: but the plant; the planner and the recorder add their own.
-CLOCK_SUBSCRIPTIONS = {'planner': 2, 'controller': 1, 'recorder': 2}
+#: Nodes whose ROS clock follows /clock (use_sim_time), per mode. Only the realtime controller
+#: reads its node clock (its watchdog); the lockstep loop runs on stamps alone, and the planner
+#: and the recorder read /clock through subscriptions of their own. rclpy's time source adds a
+#: /clock subscription, and a Python callback per step, to every node with use_sim_time, so
+#: the others do without it: /clock goes to 2 readers per step instead of 5, and the lockstep
+#: controller, on the critical path, gets no /clock at all.
+SIM_TIME_NODES = {'lockstep': (), 'realtime': ('controller',), 'external': ()}
+#: /clock subscriptions each node makes itself (the plant's clock_subscribers gate counts them
+#: together with the time sources of SIM_TIME_NODES).
+CLOCK_SUBSCRIPTIONS = {'planner': 1, 'controller': 0, 'recorder': 1}
 #: Time bases of a run: the simulated plant in lockstep or paced to the wall clock, or an
 #: external vessel (a driver publishing odometry) on the wall clock.
 MODES = ('lockstep', 'realtime', 'external')
@@ -57,7 +64,12 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
     if mode not in MODES:
         raise ValueError(f'mode must be one of {MODES}, got {mode!r}')
     rec = 1 if record else 0
-    sim_time = mode != 'external'
+    sim_time = mode != 'external'  # a simulated plant owns /clock
+
+    def uses_sim_time(node):
+        return node in SIM_TIME_NODES[mode]
+
+    clock_readers = {n: c + uses_sim_time(n) for n, c in CLOCK_SUBSCRIPTIONS.items()}
     common = {'control_rate': s.control_rate, 'duration': s.duration}
     params = {
         'plant': {
@@ -66,7 +78,7 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
             'odom_subscribers': 1 + rec, 'seed': s.seed,
             'ready_nodes': ','.join(['planner', 'controller'] + ['recorder'] * rec),
             'truth_subscribers': rec if s.odometry.active else 0,
-            'clock_subscribers': sum(n for node, n in CLOCK_SUBSCRIPTIONS.items()
+            'clock_subscribers': sum(n for node, n in clock_readers.items()
                                      if record or node != 'recorder'),
             **parameter_overrides('model.', s.plant_model),  # the true ship (mismatch)
             **parameter_overrides('initial_state.', s.initial_state),
@@ -75,14 +87,16 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
             **parameter_overrides('odometry.', s.odometry),
         },
         'planner': {
-            **common, 'substeps': s.planner_substeps, 'use_sim_time': sim_time, 'mode': mode,
+            **common, 'substeps': s.planner_substeps, 'mode': mode,
+            'use_sim_time': uses_sim_time('planner'),
             'reference_subscribers': 1 + rec,
             **parameter_overrides('model.', s.model),
             **parameter_overrides('path.', s.path),
             **parameter_overrides('reference_initial.', s.reference_initial),
         },
         'controller': {
-            **common, 'mode': mode, 'use_sim_time': sim_time, 'report_timing': report_timing,
+            **common, 'mode': mode, 'use_sim_time': uses_sim_time('controller'),
+            'report_timing': report_timing,
             'command_subscribers': 1 + rec, 'diagnostics_subscribers': rec,
             **parameter_overrides('model.', s.model),
             **parameter_overrides('gains.', s.gains),
@@ -97,7 +111,7 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
         if sim_time and s.odometry.active:
             topics.append((TOPIC_TRUTH, 'nav_msgs/msg/Odometry'))
         params['recorder'] = {
-            'use_sim_time': sim_time,
+            'use_sim_time': uses_sim_time('recorder'),
             'topics': [f'{name}|{tp}' for name, tp in topics],
             'output': str(bag), 'announce_ready': sim_time,
             'custom_data': json.dumps(custom_data or {}),

@@ -21,11 +21,12 @@ import time
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 import rclpy
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from ship_interfaces.msg import ControllerDiagnostics, ReferenceState
 from ship_plant.config import ConfigError
-from ship_plant.ros_interface import (make_executor, QOS_DATA, TOPIC_COMMAND,
+from ship_plant.ros_interface import (make_executor, QOS_DATA, ReadyGate, TOPIC_COMMAND,
                                       TOPIC_DIAGNOSTICS, TOPIC_ODOM, TOPIC_REFERENCE)
 from ship_sil.analysis import find_topic
 from ship_sil.bag import bag_metadata, BagError
@@ -91,10 +92,15 @@ class Driver(Node):
         self.pub_odom = self.create_publisher(Odometry, TOPIC_ODOM, QOS_DATA)
         self.pub_ref = self.create_publisher(ReferenceState, TOPIC_REFERENCE, QOS_DATA)
         self.got = {TOPIC_COMMAND: {}, TOPIC_DIAGNOSTICS: {}}
-        self.create_subscription(WrenchStamped, TOPIC_COMMAND,
-                                 lambda m: self._got(TOPIC_COMMAND, m), QOS_DATA, raw=True)
-        self.create_subscription(ControllerDiagnostics, TOPIC_DIAGNOSTICS,
-                                 lambda m: self._got(TOPIC_DIAGNOSTICS, m), QOS_DATA, raw=True)
+        self.subs = [
+            self.create_subscription(WrenchStamped, TOPIC_COMMAND,
+                                     lambda m: self._got(TOPIC_COMMAND, m), QOS_DATA, raw=True),
+            self.create_subscription(ControllerDiagnostics, TOPIC_DIAGNOSTICS,
+                                     lambda m: self._got(TOPIC_DIAGNOSTICS, m), QOS_DATA,
+                                     raw=True)]
+        # The plant's side of the start-up handshake (ship_plant.ros_interface, Start-up):
+        # nothing is sent before the controller's readers have matched this driver.
+        self.ready = ReadyGate(self, ['controller'])
 
     def _got(self, topic, raw):
         sec, nsec = int.from_bytes(raw[4:8], 'little', signed=True), \
@@ -170,7 +176,7 @@ def run(args) -> int:
                                 env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                 text=True)
         try:
-            _drive(node, executor, recording, proc, namespace)
+            _drive(node, executor, recording, proc, mode != 'lockstep')
         except RuntimeError as exc:
             print(f'resim: {exc}', file=sys.stderr)
             return 1
@@ -195,11 +201,11 @@ def run(args) -> int:
     return 1 if (args.fail_on_difference and not same) else 0
 
 
-def _drive(node, executor, recording, proc, namespace):
+def _drive(node, executor, recording, proc, ordered: bool):
     deadline = time.monotonic() + 30.0
     while node.pub_odom.get_subscription_count() < 1 or \
             node.pub_ref.get_subscription_count() < 1 or \
-            node.count_publishers(f'{namespace.rstrip("/")}/{TOPIC_COMMAND}') < 1:
+            any(sub.get_publisher_count() < 1 for sub in node.subs) or node.ready.missing():
         if proc.poll() is not None:
             raise RuntimeError(f'the controller exited at start-up: {proc.stderr.read()[-500:]}')
         if time.monotonic() > deadline:
@@ -213,7 +219,17 @@ def _drive(node, executor, recording, proc, namespace):
     # must be there first (odometry and reference are different topics, not ordered).
     answered = {ns for ns, _ in recording[TOPIC_COMMAND]} & \
         {ns for ns, _ in recording[TOPIC_ODOM]}
+    # Being sent first is not enough, though: the two topics are not ordered with each other.
+    # So when pairing depends on arrival (ordered), every reference goes out first, and the
+    # odometry only once the controller has acknowledged them all (it keeps them queued and
+    # picks the newest not later than each odometry, as it would have live).
     i = 0
+    if ordered:
+        for _, ref in refs:
+            node.pub_ref.publish(ref)
+        i = len(refs)
+        if not node.pub_ref.wait_for_all_acked(Duration(seconds=60)):
+            raise RuntimeError('the controller did not take the references within 60 s')
     for ns, raw in recording[TOPIC_ODOM]:
         while i < len(refs) and refs[i][0] <= ns + 1_000_000_000:
             node.pub_ref.publish(refs[i][1])
