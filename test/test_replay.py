@@ -160,7 +160,7 @@ def test_resim_unchanged_and_changed_controller(short_bag, tmp_path):
     assert cmd['identical'] < 500 and cmd['max_abs_diff']['wrench.force.x'] > 0
     assert 'DIFFERS' in changed.stdout
     bad = script('resim_controller.py', short_bag, '--set', 'gains.nope=1')
-    assert bad.returncode == 2 and "no key 'gains.nope'" in bad.stderr
+    assert bad.returncode == 2 and '--set gains.nope: no such scenario field' in bad.stderr
 
 
 def test_truncated_bag_is_recovered_and_analysed(short_bag, tmp_path):

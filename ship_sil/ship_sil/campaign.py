@@ -70,16 +70,11 @@ class SpecError(ConfigError):
 # ---- The spec ----------------------------------------------------------------------------
 
 def _set(data: dict, dotted: str, value) -> None:
-    *parents, leaf = dotted.split('.')
-    d = data
-    for p in parents:
-        if not isinstance(d.get(p), dict):
-            raise SpecError(f'{dotted}: {p!r} is not a section of the scenario')
-        d = d[p]
-    if leaf not in d:
-        raise SpecError(f'{dotted}: no such scenario field (known here: '
-                        f'{", ".join(sorted(d))})')
-    d[leaf] = value
+    from ship_sil.scenario import set_field
+    try:
+        set_field(data, dotted, value)
+    except ConfigError as exc:
+        raise SpecError(str(exc)) from None
 
 
 def _draw(rng: random.Random, field: str, dist):

@@ -31,7 +31,7 @@ from ship_plant.ros_interface import (make_executor, QOS_DATA, ReadyGate, TOPIC_
 from ship_sil.analysis import find_topic
 from ship_sil.bag import bag_metadata, BagError
 from ship_sil.launch import environment, node_parameters, write_params_file
-from ship_sil.scenario import scenario_from_dict
+from ship_sil.scenario import scenario_from_dict, set_field
 import yaml
 
 FIELDS = {
@@ -54,15 +54,10 @@ def apply_overrides(scenario: dict, settings) -> dict:
         key, sep, value = item.partition('=')
         if not sep:
             raise ConfigError(f'--set {item}: expected key=value, e.g. gains.k=0.05')
-        d = out
-        *parents, leaf = key.split('.')
-        for p in parents:
-            if not isinstance(d.get(p), dict):
-                raise ConfigError(f'--set {item}: the scenario has no section {p!r}')
-            d = d[p]
-        if leaf not in d:
-            raise ConfigError(f'--set {item}: the scenario has no key {key!r}')
-        d[leaf] = yaml.safe_load(value)
+        try:
+            set_field(out, key, yaml.safe_load(value))
+        except ConfigError as exc:
+            raise ConfigError(f'--set {exc}') from None
     return out
 
 

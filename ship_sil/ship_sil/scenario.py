@@ -120,6 +120,23 @@ def _merge(base: dict, over: dict) -> dict:
     return out
 
 
+def set_field(data: dict, dotted: str, value) -> None:
+    """Set the existing field ``dotted`` of a scenario dict (e.g. 'gains.k') to value.
+
+    Raises ConfigError, naming the key and the fields known there, when there is no such field.
+    """
+    *parents, leaf = dotted.split('.')
+    d = data
+    for p in parents:
+        if not isinstance(d.get(p), dict):
+            raise ConfigError(f'{dotted}: {p!r} is not a section of the scenario')
+        d = d[p]
+    if leaf not in d:
+        raise ConfigError(f'{dotted}: no such scenario field (known here: '
+                          f'{", ".join(sorted(d))})')
+    d[leaf] = value
+
+
 def scenario_from_dict(data: dict, where: str = '') -> Scenario:
     """Build a scenario from a mapping; ``base: <built-in>`` starts from that built-in."""
     if not isinstance(data, dict):
