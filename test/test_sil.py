@@ -122,7 +122,7 @@ def test_realtime_mode_paces_to_the_wall_clock(tmp_path):
     # Every odometry sample is answered, and every answer is in the bag. The plant starts
     # only when every reader has matched its writers, so nothing of the start is lost; the
     # planner's first window goes out with /clock 0, and odometry 0 (sent at the same moment)
-    # may reach the controller before reference 0 does: that one sample may go unanswered.
+    # usually reaches the controller before reference 0 does: that one goes unanswered.
     pattern = r'(\S+)\s+\d+ messages recorded, (\d+) published'
     published = {t: int(n) for t, n in re.findall(pattern, proc.stdout)}
     for topic in ('/ship/cmd_wrench', '/ship/controller/diagnostics'):
