@@ -119,14 +119,13 @@ def test_realtime_mode_paces_to_the_wall_clock(tmp_path):
     # The plant and planner publish every sample, and the bag has all of them.
     for topic in ('/clock', '/ship/odom', '/ship/reference'):
         assert counts[topic] == 200, proc.stdout
-    # Every odometry sample is answered, and every answer is in the bag. The plant starts
-    # only when every reader has matched its writers, so nothing of the start is lost; the
-    # planner's first window goes out with /clock 0, and odometry 0 (sent at the same moment)
-    # usually reaches the controller before reference 0 does: that one goes unanswered.
+    # Every odometry sample is answered, and every answer is in the bag: the plant starts only
+    # when every reader has matched its writers, and the planner's first window has been
+    # acknowledged by the controller before that, so reference 0 is there before odometry 0.
     pattern = r'(\S+)\s+\d+ messages recorded, (\d+) published'
     published = {t: int(n) for t, n in re.findall(pattern, proc.stdout)}
     for topic in ('/ship/cmd_wrench', '/ship/controller/diagnostics'):
-        assert counts[topic] == published[topic] >= 199, proc.stdout
+        assert counts[topic] == published[topic] == 200, proc.stdout
 
 
 def test_bad_arguments_exit_2_without_traceback(tmp_path):

@@ -6,10 +6,13 @@ t_k = k * period. The reference does not depend on the ship, so the planner runs
 odometry k arrives, and the planner stays off the lockstep critical path. It stops after the
 last step of ``duration``.
 
-Start-up (lockstep and realtime): the planner says on ``sil/ready`` when its /clock reader has
-matched the plant, and the plant sends /clock 0 only when every reader node has (see
-ship_plant.ros_interface, Start-up); the first window goes out with that /clock. Nothing
-else moves the planner on: with both ends of every link matched before the first sample, a
+Start-up (lockstep and realtime): once its /clock reader has matched the plant and the
+reader nodes of ``ready_nodes`` (controller, recorder) have said on ``sil/ready`` that their
+readers have matched their writers, the planner publishes its first window, waits until
+every reader has acknowledged it, and only then says so itself; the plant sends sample 0
+only when every reader node has (see ship_plant.ros_interface, Start-up). So reference 0 is
+in the controller before odometry 0 exists, in realtime as in lockstep. Nothing else moves
+the planner on: with both ends of every link matched before the first sample, a
 RELIABLE, KEEP_ALL /clock loses nothing. (An earlier wall-clock liveness check, which
 published further ahead after 0.5 s of /clock silence, was removed: it fired while slow
 discovery still held the handshake, finished short runs early, and took the planner's
@@ -34,7 +37,7 @@ from ship_plant.config import from_dict
 from ship_plant.model import ShipParams
 from ship_plant.ros_interface import (declare_record, declare_simple, finish_publishers,
                                       from_time, period_ns, QOS_DATA, QOS_LATEST, read_record,
-                                      ReadySignal, run_node, stamp_ns, TOPIC_CLOCK,
+                                      ReadyGate, ReadySignal, run_node, stamp_ns, TOPIC_CLOCK,
                                       TOPIC_ODOM, TOPIC_REFERENCE, wait_for_publishers,
                                       wait_for_subscribers)
 
@@ -78,17 +81,21 @@ class PlannerNode(Node):
             self.sub_clock = self.create_subscription(Clock, TOPIC_CLOCK, self.on_clock,
                                                       QOS_LATEST)
             self.ready = ReadySignal(self)
+            names = declare_simple(self, 'ready_nodes', '', 'comma-separated names of the '
+                                   'reader nodes whose word on sil/ready the first window '
+                                   'waits for (their readers have matched this planner)')
+            self.readers = ReadyGate(self, [n.strip() for n in names.split(',') if n.strip()])
+            self.startup_timeout = declare_simple(self, 'startup_timeout', 20.0, 'how long '
+                                                  'the start-up gates may take', 's', gt=0.0)
         self.t0_ns = 0  # stamp of sample 0
         self.msg = ReferenceState()
         self.done = False
         self.exit_code = 0
 
     def start(self) -> None:
-        """Wait for the run's subscribers; with a plant, report the /clock reader ready.
+        """Wait for the run's subscribers; with a plant, send the first window, then say ready.
 
-        With a simulated plant (lockstep, realtime) the first window goes out with the first
-        /clock, which the plant sends only when every reader of the run, this one included,
-        has matched its writers (ship_plant.ros_interface, Start-up). External mode: the
+        With a simulated plant (lockstep, realtime) see Start-up above. External mode: the
         reference starts at the vessel's first odometry.
         """
         wait_for_subscribers(self, ((self.pub, self.gate),))
@@ -98,6 +105,11 @@ class PlannerNode(Node):
             self.publish_until(self.lookahead)
         else:
             wait_for_publishers(self.sub_clock, 1)
+            self.readers.wait(self.executor, self.startup_timeout)
+            self.publish_until(self.lookahead)
+            if not finish_publishers((self.pub,), timeout=self.startup_timeout):
+                raise TimeoutError(f'{self.pub.topic_name}: the first window was not '
+                                   f'acknowledged within {self.startup_timeout:g} s')
             self.ready.send()
 
     def wait_for_vessel(self) -> None:

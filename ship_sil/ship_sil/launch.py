@@ -90,6 +90,8 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
             **common, 'substeps': s.planner_substeps, 'mode': mode,
             'use_sim_time': uses_sim_time('planner'),
             'reference_subscribers': 1 + rec,
+            **({'ready_nodes': ','.join(['controller'] + ['recorder'] * rec)} if sim_time
+               else {}),
             **parameter_overrides('model.', s.model),
             **parameter_overrides('path.', s.path),
             **parameter_overrides('reference_initial.', s.reference_initial),
