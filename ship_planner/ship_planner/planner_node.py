@@ -81,12 +81,7 @@ class PlannerNode(Node):
             self.sub_clock = self.create_subscription(Clock, TOPIC_CLOCK, self.on_clock,
                                                       QOS_LATEST)
             self.ready = ReadySignal(self)
-            names = declare_simple(self, 'ready_nodes', '', 'comma-separated names of the '
-                                   'reader nodes whose word on sil/ready the first window '
-                                   'waits for (their readers have matched this planner)')
-            self.readers = ReadyGate(self, [n.strip() for n in names.split(',') if n.strip()])
-            self.startup_timeout = declare_simple(self, 'startup_timeout', 20.0, 'how long '
-                                                  'the start-up gates may take', 's', gt=0.0)
+            self.readers = ReadyGate.declare(self, 'the first window')
         self.t0_ns = 0  # stamp of sample 0
         self.msg = ReferenceState()
         self.done = False
@@ -105,11 +100,11 @@ class PlannerNode(Node):
             self.publish_until(self.lookahead)
         else:
             wait_for_publishers(self.sub_clock, 1)
-            self.readers.wait(self.executor, self.startup_timeout)
+            self.readers.wait(self.executor)
             self.publish_until(self.lookahead)
-            if not finish_publishers((self.pub,), timeout=self.startup_timeout):
+            if not finish_publishers((self.pub,), timeout=self.readers.timeout):
                 raise TimeoutError(f'{self.pub.topic_name}: the first window was not '
-                                   f'acknowledged within {self.startup_timeout:g} s')
+                                   f'acknowledged within {self.readers.timeout:g} s')
             self.ready.send()
 
     def wait_for_vessel(self) -> None:

@@ -71,12 +71,8 @@ class PlantNode(Node):
         self.command_publishers = declare_simple(self, 'command_publishers', 1, 'publishers '
                                                  'of cmd_wrench to wait for (reader side)',
                                                  ge=0)
-        ready = declare_simple(self, 'ready_nodes', '', 'comma-separated names of the nodes '
-                               'whose word on sil/ready (their readers have matched) sample 0 '
-                               'waits for; empty: none')
-        self.ready = ReadyGate(self, [n.strip() for n in ready.split(',') if n.strip()])
-        self.startup_timeout = declare_simple(self, 'startup_timeout', 20.0, 'how long the '
-                                              'start-up gates may take', 's', gt=0.0)
+        self.ready = ReadyGate.declare(self, 'sample 0')
+        self.startup_timeout = self.ready.timeout
         seed = declare_simple(self, 'seed', 0, 'seed of the disturbances and the odometry '
                               'noise', ge=0, le=2 ** 31 - 1)
         self.timing = Timing(declare_simple(
@@ -127,7 +123,7 @@ class PlantNode(Node):
         wait_for_subscribers(self, gates, self.startup_timeout)
         wait_for_publishers(self.sub_cmd, self.command_publishers, self.startup_timeout)
         own = time.monotonic() - t0
-        waited = self.ready.wait(self.executor, self.startup_timeout)
+        waited = self.ready.wait(self.executor)
         self.get_logger().info(f'start-up: every reader matched ({own:.2f} s for the links of the '
                                f'plant, then {waited:.2f} s for the reader nodes)')
         self.publish_sample()

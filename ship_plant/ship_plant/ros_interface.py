@@ -284,10 +284,11 @@ class ReadySignal:
 
     Made in the node's constructor, with its other endpoints (an endpoint created later is
     announced to the other processes only with the next discovery heartbeat). The word is
-    repeated every ``repeat`` seconds of steady time until the node's first sample arrives
-    (:meth:`stop`): the plant's reader may not have matched this writer yet when the word is
-    first sent, and measured here, even TRANSIENT_LOCAL did not always deliver such a sample
-    (in about 1 run in 6, none came within 20 s).
+    repeated every ``repeat`` seconds of steady time until the node sees that the plant has
+    started (:meth:`stop`, at its first /clock or odometry): the plant's reader may not have
+    matched this writer yet when the word is first sent, and measured here, even
+    TRANSIENT_LOCAL did not always deliver such a sample (in about 1 run in 6, none came
+    within 20 s).
     """
 
     def __init__(self, node, repeat: float = 0.1):
@@ -310,7 +311,7 @@ class ReadySignal:
                                             clock=RosClock(clock_type=ClockType.STEADY_TIME))
 
     def stop(self) -> None:
-        """Stop repeating the word (the node's first sample came: the plant has started)."""
+        """Stop repeating the word (the plant has started)."""
         if self.timer is not None:
             self.timer.cancel()
             self.node.destroy_timer(self.timer)
@@ -320,22 +321,37 @@ class ReadySignal:
 class ReadyGate:
     """The plant's half of the handshake: waits for ``sil/ready`` from the named nodes."""
 
-    def __init__(self, node, names):
+    def __init__(self, node, names, timeout: float = 30.0):
         self.expected = set(names)
+        self.timeout = timeout
         self.heard = set()
         self.sub = node.create_subscription(String, TOPIC_READY,
                                             lambda m: self.heard.add(m.data), QOS_READY)
+
+    @classmethod
+    def declare(cls, node, what: str) -> 'ReadyGate':
+        """Declare the node's ``ready_nodes`` and ``startup_timeout``; return their gate.
+
+        what: what waits for the named nodes (for the parameter's description).
+        """
+        names = declare_simple(node, 'ready_nodes', '', f'comma-separated names of the reader '
+                               f'nodes whose word on sil/ready (their readers have matched) '
+                               f'{what} waits for; empty: none')
+        timeout = declare_simple(node, 'startup_timeout', 20.0, 'how long the start-up gates '
+                                 'may take', 's', gt=0.0)
+        return cls(node, [n.strip() for n in names.split(',') if n.strip()], timeout)
 
     def missing(self) -> list:
         """Return the names of the expected nodes not heard yet, sorted."""
         return sorted(self.expected - self.heard)
 
-    def wait(self, executor, timeout: float = 30.0) -> float:
+    def wait(self, executor, timeout: float = None) -> float:
         """Spin executor until every expected node has said it is ready; return the wait [s].
 
         Called from start(), before the first sample: the only callbacks that can run are
         this gate's (nothing else has been sent to the node yet).
         """
+        timeout = self.timeout if timeout is None else timeout
         start = time.monotonic()
         deadline = start + timeout
         while self.missing():

@@ -92,8 +92,6 @@ class RecorderNode(Node):
         self.last_wall = time.monotonic()
         if self.first_wall is None:
             self.first_wall = self.last_wall
-            if self.ready is not None:
-                self.ready.stop()
         sec, nsec = _STAMP.unpack_from(data, 4)
         ns = sec * 1_000_000_000 + nsec
         entry = self.entries[i]
@@ -101,6 +99,8 @@ class RecorderNode(Node):
         entry[3] += 1
         self.total += 1
         if entry[1] == 'rosgraph_msgs/msg/Clock':
+            if self.clock_ns is None and self.ready is not None:
+                self.ready.stop()  # the plant has started (references come before it does)
             self.clock_ns = ns
         elif entry[0].topic_name.endswith('/' + TOPIC_DIAGNOSTICS):
             self.diag_raw = data
