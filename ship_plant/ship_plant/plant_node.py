@@ -72,7 +72,6 @@ class PlantNode(Node):
                                                  'of cmd_wrench to wait for (reader side)',
                                                  ge=0)
         self.ready = ReadyGate.declare(self, 'sample 0')
-        self.startup_timeout = self.ready.timeout
         seed = declare_simple(self, 'seed', 0, 'seed of the disturbances and the odometry '
                               'noise', ge=0, le=2 ** 31 - 1)
         self.timing = Timing(declare_simple(
@@ -120,8 +119,8 @@ class PlantNode(Node):
         if self.pub_truth is not None:
             gates.append((self.pub_truth, self.gates[2]))
         t0 = time.monotonic()
-        wait_for_subscribers(self, gates, self.startup_timeout)
-        wait_for_publishers(self.sub_cmd, self.command_publishers, self.startup_timeout)
+        wait_for_subscribers(self, gates, self.ready.timeout)
+        wait_for_publishers(self.sub_cmd, self.command_publishers, self.ready.timeout)
         own = time.monotonic() - t0
         waited = self.ready.wait(self.executor)
         self.get_logger().info(f'start-up: every reader matched ({own:.2f} s for the links of the '

@@ -38,8 +38,10 @@ with Fast DDS) after the writer learned of it; a RELIABLE writer then sends to a
 drops the data as coming from an unknown writer. So every node that reads the loop's
 topics waits until its own readers have matched their writers
 (:func:`wait_for_publishers`) and then says so on ``sil/ready`` (:class:`ReadySignal`,
-TRANSIENT_LOCAL, so it reaches the plant however late the plant's reader matches); the plant
-publishes sample 0 only when every reader node of the run has (:class:`ReadyGate`).
+repeated until the plant has started, since the plant's reader of the word may match late
+too); the plant publishes sample 0 only when every reader node of the run has
+(:class:`ReadyGate`). The planner also waits for the controller's and the recorder's words,
+and for their acknowledgement of its first window, before it sends its own.
 
 Time: sample k of a run is stamped t_k = k * period, computed in integer nanoseconds
 (:func:`stamp_ns`), so stamps match exactly between nodes and a command is matched to its
@@ -319,7 +321,11 @@ class ReadySignal:
 
 
 class ReadyGate:
-    """The plant's half of the handshake: waits for ``sil/ready`` from the named nodes."""
+    """The waiting half of the handshake: hears ``sil/ready`` from the named nodes.
+
+    Used by the plant (before sample 0), the planner (before its first window) and
+    resim_controller.py (before it drives the controller).
+    """
 
     def __init__(self, node, names, timeout: float = 30.0):
         self.expected = set(names)
@@ -345,19 +351,18 @@ class ReadyGate:
         """Return the names of the expected nodes not heard yet, sorted."""
         return sorted(self.expected - self.heard)
 
-    def wait(self, executor, timeout: float = None) -> float:
+    def wait(self, executor) -> float:
         """Spin executor until every expected node has said it is ready; return the wait [s].
 
         Called from start(), before the first sample: the only callbacks that can run are
         this gate's (nothing else has been sent to the node yet).
         """
-        timeout = self.timeout if timeout is None else timeout
         start = time.monotonic()
-        deadline = start + timeout
+        deadline = start + self.timeout
         while self.missing():
             if time.monotonic() > deadline:
                 raise TimeoutError(f'{self.sub.topic_name}: no word from '
-                                   f'{", ".join(self.missing())} within {timeout:g} s (not '
+                                   f'{", ".join(self.missing())} within {self.timeout:g} s (not '
                                    f'running, or its subscriptions have not matched their '
                                    f'publishers; {self.sub.get_publisher_count()} writers of '
                                    f'{self.sub.topic_name} matched, heard from '
