@@ -94,16 +94,19 @@ def assert_valid_bag(bag: Path):
         return reader.message_count
 
 
-@pytest.mark.parametrize('victim', ['plant_node', 'planner_node', 'controller_node'])
+@pytest.mark.parametrize('victim', ['plant_node', 'planner_node', 'controller_node',
+                                    'inprocess'])
 def test_a_node_killed_mid_run(tmp_path, victim):
+    # inprocess: the one process of --in-process, recorder included (its bag is recovered).
     bag = tmp_path / 'bag'
-    run = SilProcess('--out', bag)
-    kids = run.wait_for_children()
+    one = victim == 'inprocess'
+    run = SilProcess('--out', bag, *(['--in-process'] if one else []))
+    kids = run.wait_for_children(1 if one else 4)
     wait_for_recording(bag)  # let it step for a while
     os.kill(kids[victim], signal.SIGKILL)
     t_kill = time.monotonic()
     assert run.wait() == 1
-    name = victim.replace('_node', '')
+    name = 'sil' if one else victim.replace('_node', '')
     hits = [t for t, line in run.lines if f'{name} (pid {kids[victim]}) exited with signal '
             f'SIGKILL' in line]
     assert hits and hits[0] - t_kill < 1.0, run.stderr()
@@ -112,11 +115,12 @@ def test_a_node_killed_mid_run(tmp_path, victim):
     assert not [m for m, pid in kids.items() if alive(pid)]
 
 
+@pytest.mark.parametrize('in_process', [False, True])
 @pytest.mark.parametrize('sig, code', [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_interrupt_and_terminate(tmp_path, sig, code):
+def test_interrupt_and_terminate(tmp_path, sig, code, in_process):
     bag = tmp_path / 'bag'
-    run = SilProcess('--out', bag)
-    kids = run.wait_for_children()
+    run = SilProcess('--out', bag, *(['--in-process'] if in_process else []))
+    kids = run.wait_for_children(1 if in_process else 4)
     wait_for_recording(bag)
     run.proc.send_signal(sig)
     assert run.wait() == code

@@ -109,6 +109,26 @@ def test_the_full_paper_run_repeats_bit_for_bit(paper_bag, paper_msgs, tmp_path)
             sorted((ts, raw) for ts, _, raw in paper_msgs[topic]), topic
 
 
+def test_in_process_run_gives_the_payloads_of_the_process_per_node_run(paper_msgs, tmp_path):
+    # The same nodes in one process and one executor (ship_sil.inprocess): every message of
+    # the full paper run is byte for byte the one the four processes published, but for the
+    # CDR's trailing padding. Between processes Fast DDS pads a payload to 4 bytes with
+    # zeros (ControllerDiagnostics: 110 bytes of data, 112 recorded); within a process the
+    # recorder gets the 110. Both decode to the same message.
+    proc = run_sil('--in-process', '--out', tmp_path / 'one')
+    assert 'lockstep, in one process' in proc.stdout
+    one = read_mcap(tmp_path / 'one')
+    assert one.keys() == paper_msgs.keys()
+    for topic in TOPICS:
+        assert len(one[topic]) == 22500, topic
+        mine = sorted((ts, raw) for ts, _, raw in one[topic])
+        theirs = sorted((ts, raw) for ts, _, raw in paper_msgs[topic])
+        assert [t for t, _ in mine] == [t for t, _ in theirs], topic
+        for (t, a), (_, b) in zip(mine, theirs):
+            assert a == b or (len(b) % 4 == 0 and len(b) - len(a) in (1, 2, 3)
+                              and b == a + bytes(len(b) - len(a))), (topic, t, a, b)
+
+
 def test_realtime_mode_paces_to_the_wall_clock(tmp_path):
     proc = run_sil('--duration', 4, '--realtime', '--out', tmp_path / 'rt')
     m = re.search(r'stepping took ([0-9.]+) s \(([0-9.]+)x real time', proc.stdout)
@@ -133,7 +153,9 @@ def test_bad_arguments_exit_2_without_traceback(tmp_path):
     cases = [(['--scenario', 'nope'], 'not a built-in scenario'),
              (['--duration', '-3'], '--duration: must be a positive number'),
              (['--out', tmp_path / 'exists'], 'exists; choose another directory or add '
-                                              '--overwrite')]
+                                              '--overwrite'),
+             (['--in-process', '--realtime'], '--in-process: runs the simulated plant in '
+                                              'lockstep only')]
     for args, message in cases:
         proc = run_sil(*args, check=False, timeout=60)
         assert proc.returncode == 2, proc.stderr

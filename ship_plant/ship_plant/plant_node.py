@@ -130,17 +130,27 @@ class PlantNode(Node):
             self.create_timer(self.plant.period, self.on_tick)
 
     def publish_sample(self) -> None:
-        """Publish /clock and odom of the current step (lockstep: past lost samples)."""
+        """Publish odom, /clock and truth of the current step (lockstep: past lost samples).
+
+        Odometry goes first: it is the only one of the three on the critical path (the
+        controller answers it; /clock and truth only go to the planner and the recorder).
+        Publishing /clock first had the controller wait for /clock's sends: 1.48 against
+        1.36 ms per lockstep step, measured in 3 alternating pairs of 90 s runs. A node on
+        sim time may so see odometry stamped t_k while its clock still says t_k-1: the
+        realtime controller's watchdog then takes odometry to be one period older than it
+        is, which its stale_timeout (25 periods at 50 Hz) does not notice.
+        """
         while True:
             ns = stamp_ns(self.plant.k, self.period_ns)
-            self.clock_msg.clock = to_time(ns)
-            self.pub_clock.publish(self.clock_msg)
-            if self.pub_truth is not None:
-                self.pub_truth.publish(odometry(ns, *self.plant.state, msg=self.truth_msg))
             measured = self.sensor.measure(self.plant.state)
             if measured is not None:
                 self.pub_odom.publish(odometry(ns, *measured, msg=self.odom_msg))
                 self.published += 1
+            self.clock_msg.clock = to_time(ns)
+            self.pub_clock.publish(self.clock_msg)
+            if self.pub_truth is not None:
+                self.pub_truth.publish(odometry(ns, *self.plant.state, msg=self.truth_msg))
+            if measured is not None:
                 return
             self.dropped += 1
             if self.mode == 'realtime':

@@ -49,6 +49,9 @@ def parse_args(argv):
                         '{control_rate}. See docs/vessel_interface.md')
     p.add_argument('--vessel-timeout', type=float, default=30.0, metavar='S',
                    help='external vessel: how long to wait for its odometry (default 30 s)')
+    p.add_argument('--in-process', action='store_true',
+                   help='lockstep only: run every node in one process and one executor '
+                        '(faster; same bag payloads; see README, Benchmarks)')
     p.add_argument('--no-record', action='store_true', help='do not record a bag')
     p.add_argument('--namespace', default='/ship', help='ROS namespace of the run (/ship)')
     p.add_argument('--log-level', default='info', choices=LOG_LEVELS,
@@ -87,6 +90,9 @@ def resolve(args):
     if args.plant != 'sim' and args.realtime:
         raise UsageError('--realtime: an external vessel always runs on the wall clock; drop '
                          '--realtime or use --plant sim')
+    if args.in_process and (args.realtime or args.plant != 'sim'):
+        raise UsageError('--in-process: runs the simulated plant in lockstep only; drop '
+                         '--realtime and --plant, or drop --in-process')
     if not (math.isfinite(args.vessel_timeout) and args.vessel_timeout > 0):
         raise UsageError(f'--vessel-timeout: must be a positive number of seconds, got '
                          f'{args.vessel_timeout:g}')
@@ -203,12 +209,13 @@ def run(args) -> int:
     log_dir = args.log_dir.resolve() if args.log_dir else ROOT / 'log' / 'runs' / run_name
     sil = SilRun(params, env, args.namespace, log_dir, args.log_level,
                  start_order=args.start_order, start_delay=args.start_delay,
-                 plant_command=command)
+                 plant_command=command, in_process=args.in_process)
     tty = sys.stdout.isatty()
     plant = {'sim': 'simulated plant', 'external': 'external vessel'}.get(
         args.plant, f'plant command {" ".join(command or [])}')
     print(f'run_sil: scenario {scenario.name}, {scenario.duration:g} s at '
-          f'{scenario.control_rate:g} Hz, {mode}, {plant}, {args.executor} executor, ROS domain '
+          f'{scenario.control_rate:g} Hz, {mode}{", in one process" * args.in_process}, '
+          f'{plant}, {args.executor} executor, ROS domain '
           f'{env.get("ROS_DOMAIN_ID") or "0 (default)"}'
           f', namespace {args.namespace}; bag: {bag or "none (--no-record)"}', flush=True)
     t0 = time.monotonic()

@@ -4,7 +4,8 @@
 where scenario fields are mapped to nodes); :class:`SilRun` starts the processes in an
 isolated ROS domain, follows the recorder's progress, and shuts everything down in order:
 the loop's nodes finish by themselves after the last step (each waits until its last samples
-are acknowledged), then the recorder is stopped and finalises the bag.
+are acknowledged), then the recorder is stopped and finalises the bag. With ``in_process``
+the same nodes, with the same parameters, run in one process instead (ship_sil.inprocess).
 """
 
 import json
@@ -29,6 +30,8 @@ MODULES = {
     'controller': 'ship_controller.controller_node',
     'plant': 'ship_plant.plant_node',
 }
+#: The one process of an in-process run (every node of MODULES in it).
+IN_PROCESS = 'sil'
 RECORDED = (
     (TOPIC_ODOM, 'nav_msgs/msg/Odometry'),
     (TOPIC_COMMAND, 'geometry_msgs/msg/WrenchStamped'),
@@ -138,6 +141,12 @@ def write_params_file(path: Path, flat: dict) -> None:
                                    sort_keys=False))
 
 
+def write_nodes_params_file(path: Path, params: dict) -> None:
+    """Write one parameters file for several nodes: {node name: flat} (in-process mode)."""
+    path.write_text(yaml.safe_dump({f'/**/{name}': {'ros__parameters': _nested(flat)}
+                                    for name, flat in params.items()}, sort_keys=False))
+
+
 class RunFailed(Exception):
     """A node failed; the message says which and how."""
 
@@ -147,14 +156,21 @@ class SilRun:
 
     def __init__(self, params: dict, env: dict, namespace: str, log_dir: Path,
                  log_level: str = 'info', start_order: str = 'recorder,planner,controller,plant',
-                 start_delay: float = 0.0, plant_command: list = None):
-        """Prepare a run; plant_command (argv) replaces the simulated plant by a driver."""
+                 start_delay: float = 0.0, plant_command: list = None,
+                 in_process: bool = False):
+        """Prepare a run; plant_command (argv) replaces the simulated plant by a driver.
+
+        in_process: run every node in one process (ship_sil.inprocess, lockstep only), which
+        is then the run's one loop process, named ``sil``, and speaks the recorder's protocol.
+        """
         self.params = dict(params)
         self.plant_command = plant_command
+        self.in_process = in_process
         if plant_command:
             self.params['plant'] = {}
         #: Processes that run until they are stopped; one that exits by itself fails the run.
-        self.services = {'recorder'} | ({'plant'} if plant_command else set())
+        self.services = set() if in_process else \
+            {'recorder'} | ({'plant'} if plant_command else set())
         self.env = env
         self.namespace = namespace
         self.log_dir = Path(log_dir)
@@ -172,9 +188,13 @@ class SilRun:
 
     def _start(self, name: str, stdout=None) -> subprocess.Popen:
         pfile = Path(self._tmp.name) / f'{name}.yaml'
-        write_params_file(pfile, self.params[name])
+        if name == IN_PROCESS:
+            write_nodes_params_file(pfile, self.params)
+        else:
+            write_params_file(pfile, self.params[name])
         self.logs[name] = open(self.log_dir / f'{name}.log', 'w')
-        cmd = [sys.executable, '-m', MODULES[name], '--ros-args', '-r',
+        module = 'ship_sil.inprocess' if name == IN_PROCESS else MODULES[name]
+        cmd = [sys.executable, '-m', module, '--ros-args', '-r',
                f'__ns:={self.namespace}', '--params-file', str(pfile),
                '--log-level', self.log_level]
         if name == 'plant' and self.plant_command:
@@ -184,12 +204,12 @@ class SilRun:
         self.procs[name] = proc
         return proc
 
-    def _read_recorder(self, proc) -> None:
+    def _read_recorder(self, proc, name: str) -> None:
         for line in proc.stdout:
             try:
                 data = json.loads(line)
             except ValueError:
-                self.logs['recorder'].write(line)
+                self.logs[name].write(line)
                 continue
             if 'final' in data:
                 self.final = data
@@ -203,19 +223,20 @@ class SilRun:
         matched every subscriber of the run before its first sample.
         """
         self.log_dir.mkdir(parents=True, exist_ok=True)
-        for i, name in enumerate(self.order):
+        order = [IN_PROCESS] if self.in_process else self.order
+        for i, name in enumerate(order):
             if i and self.start_delay:
                 time.sleep(self.start_delay)
-            if name != 'recorder':
+            if name not in ('recorder', IN_PROCESS):
                 self._start(name)
                 continue
-            rec = self._start('recorder', stdout=subprocess.PIPE)
-            threading.Thread(target=self._read_recorder, args=(rec,), daemon=True).start()
+            rec = self._start(name, stdout=subprocess.PIPE)
+            threading.Thread(target=self._read_recorder, args=(rec, name), daemon=True).start()
             deadline = time.monotonic() + timeout
             while 'ready' not in self.progress:
                 if rec.poll() is not None:
-                    raise RunFailed(f'recorder exited with code {rec.returncode} at start-up '
-                                    f'({self.tail("recorder")})')
+                    raise RunFailed(f'{name} exited with code {rec.returncode} at start-up '
+                                    f'({self.tail(name)})')
                 if time.monotonic() > deadline:
                     raise RunFailed(f'recorder did not start within {timeout:g} s')
                 time.sleep(0.01)

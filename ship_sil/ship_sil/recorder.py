@@ -124,12 +124,28 @@ class RecorderNode(Node):
             out['psi_err'] = abs(d.psi_e)
         return out
 
+    def drain(self, executor) -> None:
+        """Take what is still queued: until three passes in a row bring nothing new.
+
+        A live publisher that never stops (an external vessel's driver) ends it after 3 s.
+        """
+        quiet, seen = 0, -1
+        drain_end = time.monotonic() + 3.0
+        while quiet < 3 and time.monotonic() < drain_end:
+            executor.spin_once(timeout_sec=0.02)
+            quiet = quiet + 1 if self.total == seen else 0
+            seen = self.total
+
     def close(self) -> dict:
-        """Register topics that got no message, finish the bag and return the counts."""
+        """Register topics that got no message, finish the bag; return the final report.
+
+        The report is the last JSON line of the stdout protocol (module documentation).
+        """
         for i in range(len(self.entries)):
             self._channel(i)
         self.writer.close()
-        return self.writer.counts()
+        return {'final': self.writer.counts(), 'first_message': self.first_wall,
+                'last_message': self.last_wall}
 
 
 def main(args=None) -> int:
@@ -153,17 +169,8 @@ def main(args=None) -> int:
                 last = time.monotonic()
                 node.writer.flush()
                 print(json.dumps(node.progress()), flush=True)
-        # Take what is still queued: stop once three passes in a row bring nothing new. A live
-        # publisher that never stops (an external vessel's driver) ends it after 3 s instead.
-        quiet, seen = 0, -1
-        drain_end = time.monotonic() + 3.0
-        while quiet < 3 and time.monotonic() < drain_end:
-            executor.spin_once(timeout_sec=0.02)
-            quiet = quiet + 1 if node.total == seen else 0
-            seen = node.total
-        counts = node.close()
-        print(json.dumps({'final': counts, 'first_message': node.first_wall,
-                          'last_message': node.last_wall}), flush=True)
+        node.drain(executor)
+        print(json.dumps(node.close()), flush=True)
         return 0
     except Exception as exc:  # noqa: B902 - report one line, keep the bag closable
         print(f'recorder: {type(exc).__name__}: {exc}', file=sys.stderr)
