@@ -262,6 +262,7 @@ def test_plant_never_integrates_garbage_and_enforces_limits(tmp_path):
     from geometry_msgs.msg import WrenchStamped
     from nav_msgs.msg import Odometry
     from ship_plant.plant import ActuatorLimits, Plant
+    from rclpy.serialization import serialize_message
     from ship_plant.ros_interface import QOS_DATA, QOS_READY, state_of, wrench
     from ship_sil.isolation import claim_domain, release_domain
     from ship_sil.launch import node_parameters
@@ -287,6 +288,8 @@ def test_plant_never_integrates_garbage_and_enforces_limits(tmp_path):
             return 0 in odom and pub.get_subscription_count()
 
         assert _spin_until(ex, started)
+        # A truncated payload (a raw writer can send one): refused, the plant stays at step 0.
+        pub.publish(serialize_message(wrench(0, 5.0, 5.0))[:30])
         commands = [(float('nan'), 1.0), (1e12, 0.0), (1000.0, -1000.0), (20.0, 1.0)]
         for k, (tau_u, tau_r) in enumerate(commands):
             pub.publish(wrench(k * 20_000_000, tau_u, tau_r))
@@ -306,6 +309,7 @@ def test_plant_never_integrates_garbage_and_enforces_limits(tmp_path):
     assert all(math.isfinite(v) for v in got)
     assert got[:2] == pytest.approx(expected.state[:2], abs=1e-12)
     assert log.read_text().count('rejected command') >= 1
+    assert 'rejected a command: truncated WrenchStamped' in log.read_text()
 
 
 def test_limits_are_reported_by_the_controller(tmp_path):

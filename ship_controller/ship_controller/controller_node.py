@@ -41,12 +41,12 @@ from ship_plant.config import from_dict
 from ship_plant.model import ShipParams
 from ship_plant.plant import ActuatorLimits
 from ship_plant.ros_interface import (declare_record, declare_simple, finish_publishers,
-                                      from_time, period_ns, plausible_command,
+                                      from_time, OdometryCdr, period_ns, plausible_command,
                                       plausible_reference, plausible_state, QOS_DATA,
-                                      read_record, ReadySignal, run_node, state_of, Timing,
+                                      read_record, ReadySignal, run_node, Timing,
                                       TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_ODOM,
                                       TOPIC_REFERENCE, wait_for_publishers,
-                                      wait_for_subscribers, wrench)
+                                      wait_for_subscribers, WrenchCdr)
 
 RECORDS = (('model', ShipParams()), ('gains', Gains()), ('limits', ActuatorLimits()))
 
@@ -85,7 +85,10 @@ class ControllerNode(Node):
         self.pub_diag = self.create_publisher(ControllerDiagnostics, TOPIC_DIAGNOSTICS,
                                               QOS_DATA)
         self.sub_ref = None
-        self.sub_odom = self.create_subscription(Odometry, TOPIC_ODOM, self.on_odom, QOS_DATA)
+        # Odometry in and commands out as serialized CDR: the lockstep's critical path
+        # (ship_plant.cdr); the bytes are those rclpy would make.
+        self.sub_odom = self.create_subscription(Odometry, TOPIC_ODOM, self.on_odom, QOS_DATA,
+                                                 raw=True)
         self.ready = None
         if self.mode != 'external':
             self.subscribe_reference()
@@ -101,7 +104,7 @@ class ControllerNode(Node):
         self.published = 0
         self.zero_commands = 0
         self.t_odom = 0.0
-        self.cmd_msg = WrenchStamped()
+        self.cmd_cdr = WrenchCdr()
         self.diag_msg = ControllerDiagnostics()
         self.watchdog_zero = 0
         self.counts = {'rejected_odom': 0, 'rejected_reference': 0, 'no_reference': 0,
@@ -143,18 +146,23 @@ class ControllerNode(Node):
 
     # The two rejection branches below log from separate call sites on purpose: rclpy throttles
     # per call site, and a shared helper would let one kind of rejection hide the other.
-    def on_odom(self, msg: Odometry) -> None:
+    def on_odom(self, raw: bytes) -> None:
         self.t_odom = time.perf_counter()
         if self.ready is not None and self.ready.timer is not None:
             self.ready.stop()
-        state = state_of(msg)
+        try:
+            ns, state = OdometryCdr.decode(raw)
+        except ValueError as exc:
+            self.counts['rejected_odom'] += 1
+            self.get_logger().error(f'rejected odometry: {exc} ({self.counts["rejected_odom"]} '
+                                    f'so far)', throttle_duration_sec=1.0)
+            return
         if not plausible_state(*state):
             self.counts['rejected_odom'] += 1
             self.get_logger().error(f'rejected odometry {state}: not finite or not possible '
                                     f'({self.counts["rejected_odom"]} so far)',
                                     throttle_duration_sec=1.0)
             return
-        ns = from_time(msg.header.stamp)
         if self.mode != 'lockstep':
             self.odom_arrival = self.get_clock().now().nanoseconds
             q = self.queue
@@ -200,7 +208,7 @@ class ControllerNode(Node):
             self.get_logger().error(f'the law gave ({c.tau_u}, {c.tau_r}); sent zero thrust',
                                     throttle_duration_sec=1.0)
             c = c._replace(tau_u=0.0, tau_r=0.0)
-        self.pub_cmd.publish(wrench(ns, c.tau_u, c.tau_r, self.cmd_msg))
+        self.pub_cmd.publish(self.cmd_cdr.encode(ns, c.tau_u, c.tau_r))
         self.timing.add(time.perf_counter() - self.t_odom)
         self.pub_diag.publish(diagnostics_msg(c, step, ns, self.diag_msg))
         self.published += 1
@@ -233,7 +241,7 @@ class ControllerNode(Node):
                                       f'{self.stale_timeout:g} s): commanding zero thrust')
             self.watchdog = status
         step = self.queue[-1][1] if self.queue else 0
-        self.pub_cmd.publish(wrench(now, 0.0, 0.0, self.cmd_msg))
+        self.pub_cmd.publish(self.cmd_cdr.encode(now, 0.0, 0.0))
         self.pub_diag.publish(watchdog_msg(status, step, now, self.diag_msg))
         self.zero_commands += 1
         self.watchdog_zero += 1

@@ -35,12 +35,12 @@ from ship_plant.config import from_dict
 from ship_plant.environment import OdometryNoise, OdometrySensor
 from ship_plant.model import ShipParams
 from ship_plant.plant import ActuatorLimits, Disturbance, Plant, ShipState
-from ship_plant.ros_interface import (command_of, declare_record, declare_simple,
-                                      finish_publishers, from_time, MAX_EFFORT, odometry,
-                                      period_ns, plausible_command, QOS_DATA,
-                                      read_record, ReadyGate, run_node, stamp_ns, Timing,
-                                      to_time, TOPIC_CLOCK, TOPIC_COMMAND, TOPIC_ODOM,
-                                      TOPIC_TRUTH, wait_for_publishers, wait_for_subscribers)
+from ship_plant.ros_interface import (declare_record, declare_simple, finish_publishers,
+                                      MAX_EFFORT, OdometryCdr, period_ns, plausible_command,
+                                      QOS_DATA, read_record, ReadyGate, run_node, stamp_ns,
+                                      Timing, to_time, TOPIC_CLOCK, TOPIC_COMMAND, TOPIC_ODOM,
+                                      TOPIC_TRUTH, wait_for_publishers, wait_for_subscribers,
+                                      WrenchCdr)
 
 RECORDS = (('model', ShipParams()), ('initial_state', ShipState()),
            ('disturbance', Disturbance()), ('limits', ActuatorLimits()),
@@ -92,12 +92,13 @@ class PlantNode(Node):
         self.pub_truth = None
         if cfg['odometry'].active:
             self.pub_truth = self.create_publisher(Odometry, TOPIC_TRUTH, QOS_DATA)
-            self.truth_msg = Odometry()
         self.held = (0.0, 0.0)  # the last command: what the actuators keep on a lost sample
         self.pub_clock = self.create_publisher(Clock, TOPIC_CLOCK, QOS_DATA)
+        # Odometry out and commands in as serialized CDR: the lockstep's critical path
+        # (ship_plant.cdr); the bytes are those rclpy would make.
         self.sub_cmd = self.create_subscription(WrenchStamped, TOPIC_COMMAND, self.on_command,
-                                                QOS_DATA)
-        self.odom_msg = Odometry()
+                                                QOS_DATA, raw=True)
+        self.odom_cdr = OdometryCdr()
         self.clock_msg = Clock()
         self.latest = None  # realtime: (stamp ns, tau_u, tau_r) of the newest command
         self.counts = {'stale': 0, 'rejected': 0, 'late': 0, 'timeouts': 0}
@@ -144,12 +145,12 @@ class PlantNode(Node):
             ns = stamp_ns(self.plant.k, self.period_ns)
             measured = self.sensor.measure(self.plant.state)
             if measured is not None:
-                self.pub_odom.publish(odometry(ns, *measured, msg=self.odom_msg))
+                self.pub_odom.publish(self.odom_cdr.encode(ns, *measured))
                 self.published += 1
             self.clock_msg.clock = to_time(ns)
             self.pub_clock.publish(self.clock_msg)
             if self.pub_truth is not None:
-                self.pub_truth.publish(odometry(ns, *self.plant.state, msg=self.truth_msg))
+                self.pub_truth.publish(self.odom_cdr.encode(ns, *self.plant.state))
             if measured is not None:
                 return
             self.dropped += 1
@@ -178,9 +179,14 @@ class PlantNode(Node):
         else:
             self.publish_sample()
 
-    def on_command(self, msg: WrenchStamped) -> None:
-        ns = from_time(msg.header.stamp)
-        tau = command_of(msg)
+    def on_command(self, raw: bytes) -> None:
+        try:
+            ns, tau = WrenchCdr.decode(raw)
+        except ValueError as exc:
+            self.counts['rejected'] += 1
+            self.get_logger().error(f'rejected a command: {exc} ({self.counts["rejected"]} so '
+                                    f'far)', throttle_duration_sec=1.0)
+            return
         if self.mode == 'realtime':
             self.latest = (ns, *tau)
             return

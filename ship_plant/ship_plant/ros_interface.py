@@ -43,6 +43,11 @@ too); the plant publishes sample 0 only when every reader node of the run has
 (:class:`ReadyGate`). The planner also waits for the controller's and the recorder's words,
 and for their acknowledgement of its first window, before it sends its own.
 
+Messages: the plant and the controller publish and take odometry and commands as serialized
+CDR (:class:`OdometryCdr`, :class:`WrenchCdr`, ship_plant.cdr), the bytes rclpy would make
+from :func:`odometry` and :func:`wrench`; both paths share :func:`pose_twist` and
+:func:`state_of_fields`, so each convention is still written once.
+
 Time: sample k of a run is stamped t_k = k * period, computed in integer nanoseconds
 (:func:`stamp_ns`), so stamps match exactly between nodes and a command is matched to its
 odometry and reference by stamp, never by arrival order.
@@ -62,6 +67,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 import rclpy
 from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from ship_plant import cdr
 from ship_plant.config import check_value, ConfigError, Spec, spec_of
 from ship_plant.frames import BODY_FRAME, quaternion_from_yaw, WORLD_FRAME, yaw_from_quaternion
 from std_msgs.msg import String
@@ -113,6 +119,21 @@ def from_time(t: Time) -> int:
     return t.sec * NS_PER_S + t.nanosec
 
 
+def pose_twist(x: float, y: float, psi: float, u: float, v: float,
+               r: float) -> typing.Tuple[tuple, tuple]:
+    """Return the (pose, twist) fields of Odometry for a planar state.
+
+    pose (x, y, z, qx, qy, qz, qw) in odom, twist (linear x, y, z, angular x, y, z) in
+    base_link (REP-105).
+    """
+    return (x, y, 0.0, *quaternion_from_yaw(psi)), (u, v, 0.0, 0.0, 0.0, r)
+
+
+def state_of_fields(pose: tuple, twist: tuple) -> tuple:
+    """Return (x, y, psi, u, v, r) of Odometry fields (pose_twist's layout); psi in (-pi, pi]."""
+    return (pose[0], pose[1], yaw_from_quaternion(*pose[3:7]), twist[0], twist[1], twist[5])
+
+
 def odometry(ns: int, x: float, y: float, psi: float, u: float, v: float, r: float,
              msg: Odometry = None) -> Odometry:
     """Fill (or make) an Odometry: pose in odom, twist in base_link (REP-105)."""
@@ -120,21 +141,23 @@ def odometry(ns: int, x: float, y: float, psi: float, u: float, v: float, r: flo
     msg.header.stamp = to_time(ns)
     msg.header.frame_id = WORLD_FRAME
     msg.child_frame_id = BODY_FRAME
+    pose, twist = pose_twist(x, y, psi, u, v, r)
     p = msg.pose.pose
-    p.position.x, p.position.y, p.position.z = x, y, 0.0
+    p.position.x, p.position.y, p.position.z = pose[:3]
     o = p.orientation
-    o.x, o.y, o.z, o.w = quaternion_from_yaw(psi)
+    o.x, o.y, o.z, o.w = pose[3:]
     t = msg.twist.twist
-    t.linear.x, t.linear.y, t.linear.z = u, v, 0.0
-    t.angular.x, t.angular.y, t.angular.z = 0.0, 0.0, r
+    t.linear.x, t.linear.y, t.linear.z = twist[:3]
+    t.angular.x, t.angular.y, t.angular.z = twist[3:]
     return msg
 
 
 def state_of(msg: Odometry) -> tuple:
     """Return (x, y, psi, u, v, r) of an Odometry; psi in (-pi, pi]."""
     p, o, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
-    return (p.x, p.y, yaw_from_quaternion(o.x, o.y, o.z, o.w),
-            t.linear.x, t.linear.y, t.angular.z)
+    return state_of_fields((p.x, p.y, p.z, o.x, o.y, o.z, o.w),
+                           (t.linear.x, t.linear.y, t.linear.z,
+                            t.angular.x, t.angular.y, t.angular.z))
 
 
 def wrench(ns: int, tau_u: float, tau_r: float, msg: WrenchStamped = None) -> WrenchStamped:
@@ -150,6 +173,59 @@ def wrench(ns: int, tau_u: float, tau_r: float, msg: WrenchStamped = None) -> Wr
 def command_of(msg: WrenchStamped) -> tuple:
     """Return (tau_u, tau_r) of a command; the other wrench components must be zero."""
     return msg.wrench.force.x, msg.wrench.torque.z
+
+
+class OdometryCdr:
+    """Odometry as serialized CDR (ship_plant.cdr), the bytes rclpy would send for odometry().
+
+    The plant publishes, and the controller takes, odometry this way (the lockstep's
+    critical path); other readers see the same message.
+    """
+
+    def __init__(self):
+        self.encoder = cdr.OdometryEncoder(WORLD_FRAME, BODY_FRAME)
+
+    def encode(self, ns: int, x: float, y: float, psi: float, u: float, v: float,
+               r: float) -> bytes:
+        """Return the CDR of odometry(ns, x, y, psi, u, v, r)."""
+        return self.encoder.encode(ns, *pose_twist(x, y, psi, u, v, r))
+
+    @staticmethod
+    def decode(raw: bytes) -> typing.Tuple[int, tuple]:
+        """Return (stamp ns, (x, y, psi, u, v, r)) of received odometry; ValueError if broken."""
+        fields = cdr.decode_odometry(raw)
+        if fields is None:  # not plain little-endian CDR: rclpy's deserializer reads it
+            msg = _deserialize(raw, Odometry)
+            return from_time(msg.header.stamp), state_of(msg)
+        return fields[0], state_of_fields(*fields[1:])
+
+
+class WrenchCdr:
+    """The surge/yaw command as serialized CDR, the bytes rclpy would send for wrench()."""
+
+    def __init__(self):
+        self.encoder = cdr.WrenchEncoder(BODY_FRAME)
+
+    def encode(self, ns: int, tau_u: float, tau_r: float) -> bytes:
+        """Return the CDR of wrench(ns, tau_u, tau_r)."""
+        return self.encoder.encode(ns, (tau_u, 0.0, 0.0), (0.0, 0.0, tau_r))
+
+    @staticmethod
+    def decode(raw: bytes) -> typing.Tuple[int, tuple]:
+        """Return (stamp ns, (tau_u, tau_r)) of a received command; ValueError if broken."""
+        fields = cdr.decode_wrench(raw)
+        if fields is None:
+            msg = _deserialize(raw, WrenchStamped)
+            return from_time(msg.header.stamp), command_of(msg)
+        return fields[0], (fields[1][0], fields[1][5])
+
+
+def _deserialize(raw: bytes, msg_type):
+    from rclpy.serialization import deserialize_message
+    try:
+        return deserialize_message(raw, msg_type)
+    except Exception as exc:  # noqa: B902 - rclpy raises its own error types here
+        raise ValueError(f'cannot deserialize {msg_type.__name__}: {exc}') from None
 
 
 def all_finite(values) -> bool:
