@@ -7,12 +7,14 @@ Measures, in one run on this machine:
 
 1. the middleware floor: a bare two-process rclpy ping-pong round trip (ship_sil.pingpong,
    same DDS, QoS and executor as the nodes);
-2. the ``paper`` scenario (450 s) in lockstep at 50 Hz and at 100 Hz: bring-up, stepping and
-   shut-down wall times, real-time factor, per-step cost and its ratio to the floor, and
-   messages published and recorded per topic;
+2. the ``paper`` scenario (450 s) in lockstep at 50 Hz and at 100 Hz, one process per node
+   and then ``--in-process`` (every node in one process): bring-up, stepping and shut-down
+   wall times, real-time factor, per-step cost and its ratio to the floor, and messages
+   published and recorded per topic;
 3. 30 s of ``--realtime`` at 50 Hz: odometry-to-command latency (p50, p99) in the
    controller and the jitter of the plant's step period;
-4. with ``--profile``: where each node's time goes (cProfile of the spin loops).
+4. with ``--profile``: where each node's time goes (cProfile of the spin loops), and
+   that of the one loop of ``--in-process``.
 
 Prints a table and writes the numbers as JSON (default: log/bench.json). Nothing is asserted:
 this is a measurement, not a test. ``--quick`` shortens every part (for a smoke check).
@@ -31,6 +33,12 @@ import tempfile
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _env  # noqa: E402
+
+
+#: (label, scenario, extra run_sil arguments) of the lockstep runs ('100hz': paper at 100 Hz).
+LOCKSTEP_RUNS = (('lockstep_50hz', 'paper', []), ('lockstep_100hz', '100hz', []),
+                 ('inprocess_50hz', 'paper', ['--in-process']),
+                 ('inprocess_100hz', '100hz', ['--in-process']))
 
 
 def cpu_model() -> str:
@@ -122,10 +130,10 @@ def main() -> int:
         results['floor'] = floor(1000 if args.quick else 5000)
         scen100 = tmp / 'paper_100hz.yaml'
         scen100.write_text('base: paper\nname: paper_100hz\ncontrol_rate: 100\n')
-        for label, scen in (('lockstep_50hz', 'paper'), ('lockstep_100hz', str(scen100))):
+        for label, scen, extra in LOCKSTEP_RUNS:
             print(f'bench: {label} ...', flush=True)
-            results[label] = run_sil(['--scenario', scen, *duration, '--out',
-                                      str(tmp / label)])
+            results[label] = run_sil(['--scenario', str(scen100) if scen == '100hz' else scen,
+                                      *extra, *duration, '--out', str(tmp / label)])
             results[label]['ratio_to_floor'] = (results[label]['per_step_us']
                                                 / results['floor']['median_us'])
         print('bench: realtime_50hz ...', flush=True)
@@ -136,6 +144,10 @@ def main() -> int:
             print('bench: profiled lockstep run ...', flush=True)
             run_sil(['--duration', '60', '--profile', str(tmp / 'prof'), '--no-record'])
             results['profile'] = profile_summary(tmp / 'prof')
+            run_sil(['--duration', '60', '--profile', str(tmp / 'prof1'), '--no-record',
+                     '--in-process'])
+            results['profile'].update({f'in-process ({k})': v for k, v in
+                                       profile_summary(tmp / 'prof1').items()})
     report(results)
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(results, indent=2) + '\n')
@@ -151,7 +163,7 @@ def report(r: dict) -> None:
           f'p99 {f["p99_us"]:.0f} us over {f["n"]}')
     print(f'\n{"run":<16}{"bring-up":>10}{"stepping":>10}{"shut-down":>11}{"RTF":>8}'
           f'{"us/step":>9}{"x floor":>9}  loss')
-    for label in ('lockstep_50hz', 'lockstep_100hz', 'realtime_50hz'):
+    for label in [run[0] for run in LOCKSTEP_RUNS] + ['realtime_50hz']:
         x = r[label]
         lost = sum(t['published'] - t['recorded'] for t in x['topics'].values())
         ratio = f'{x["ratio_to_floor"]:9.2f}' if 'ratio_to_floor' in x else f'{"":>9}'

@@ -89,9 +89,10 @@ def start(nodes: dict, executor) -> None:
 def spin(nodes: dict, executor) -> None:
     """Spin until the loop's nodes are done; progress on stdout while there is a recorder."""
     loop = [n for name, n in nodes.items() if name != 'recorder']
+    plant = nodes['plant']  # done last in lockstep: the others' test is only needed then
     rec = nodes.get('recorder')
     last = time.monotonic()
-    while not all(n.done for n in loop):
+    while not plant.done or not all(n.done for n in loop):
         executor.spin_once(timeout_sec=1.0)
         if rec is not None and time.monotonic() - last > 0.5:  # display and flushing only
             last = time.monotonic()
