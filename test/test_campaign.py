@@ -110,9 +110,13 @@ def test_local_pool_and_dask_give_the_same_table_and_an_interrupted_campaign_res
     local = campaign(path, '--out', tmp_path / 'local', '--workers', '2')
     assert local.returncode == 0, local.stdout + local.stderr
     assert '6/6 runs finished' in local.stdout and 'ETA' in local.stdout
-    dask = campaign(path, '--out', tmp_path / 'dask', '--cluster', dask_cluster)
+    # The Dask campaign also runs each SIL run in one process (--in-process): the table must
+    # not depend on the engine nor on the process layout.
+    dask = campaign(path, '--out', tmp_path / 'dask', '--cluster', dask_cluster,
+                    '--in-process')
     assert dask.returncode == 0, dask.stdout + dask.stderr
     assert f'Dask cluster {dask_cluster}' in dask.stdout
+    assert 'in one process' in (tmp_path / 'dask' / 'runs' / '0000' / 'run.log').read_text()
     table = _table(tmp_path / 'local')
     assert table == _table(tmp_path / 'dask')
     lines = table.strip().splitlines()

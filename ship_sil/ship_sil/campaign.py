@@ -201,7 +201,7 @@ def run_one(task: dict) -> dict:
                 'metrics': {}, 'wall_s': 0.0}
     cmd = [sys.executable, str(ROOT / 'scripts' / 'run_sil.py'), '--scenario',
            str(run_dir / 'scenario.yaml'), '--out', str(bag), '--overwrite', '--log-dir',
-           str(run_dir / 'logs')]
+           str(run_dir / 'logs')] + ['--in-process'] * bool(task.get('in_process'))
     result = {'id': task['id'], 'status': 'failed', 'reason': '', 'metrics': {}}
     env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}  # a domain per run
     try:
@@ -330,12 +330,12 @@ class Campaign:
                 out.append(r)
         return out
 
-    def task(self, run: dict, timeout: float) -> dict:
-        """Return the worker's task of a run."""
+    def task(self, run: dict, timeout: float, in_process: bool = False) -> dict:
+        """Return the worker's task of a run (in_process: run_sil.py --in-process)."""
         return {'id': run['id'], 'dir': str((self.out / 'runs' / run['id']).resolve()),
                 'steady_after': float(self.spec['steady_after']),
                 'bounds': self.spec['bounds'], 'lost_m': float(self.spec['lost_m']),
-                'timeout': timeout}
+                'timeout': timeout, 'in_process': in_process}
 
     def table(self) -> list:
         """Write results.csv and summary.json from the result files; return the rows."""
@@ -478,6 +478,9 @@ def parse_args(argv):
                         '"local" for a Dask cluster of --workers processes on this machine')
     p.add_argument('--timeout', type=float, default=3600.0, metavar='S',
                    help='fail a run that takes longer than S seconds (default 3600)')
+    p.add_argument('--in-process', action='store_true',
+                   help='run each SIL run with run_sil.py --in-process (every node in one '
+                        'process: about 3x faster, same bags)')
     p.add_argument('--retry-failed', action='store_true', help='run failed runs again')
     p.add_argument('--overwrite', action='store_true', help='start the campaign afresh')
     p.add_argument('--dry-run', action='store_true', help='list the runs and stop')
@@ -520,7 +523,7 @@ def main(argv) -> int:
             progress.update(result)
             campaign.table()
 
-    tasks = [campaign.task(r, args.timeout) for r in pending]
+    tasks = [campaign.task(r, args.timeout, args.in_process) for r in pending]
     stopping = []
 
     def on_stop(signum, frame):

@@ -137,6 +137,9 @@ def main(argv=None) -> int:
         code = 1
     except Interrupted:
         code = 130
+    except Exception as exc:  # noqa: B902 - one line, as the recorder's main; the bag closes
+        print(f'inprocess: {type(exc).__name__}: {exc}', file=sys.stderr)
+        code = 1
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # let the bag be finished
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
