@@ -8,8 +8,19 @@ from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from ship_controller.backstepping import BacksteppingController, Gains
+from ship_controller.ros_messages import (diagnostics_fields, diagnostics_msg, DiagnosticsCdr,
+                                          watchdog_fields, watchdog_msg)
+from ship_interfaces.msg import ControllerDiagnostics, ReferenceState
+from ship_planner.planner import Planner
+from ship_planner.ros_messages import reference_msg, reference_of, ReferenceCdr
 from ship_plant import cdr
-from ship_plant.ros_interface import odometry, OdometryCdr, state_of, wrench, WrenchCdr
+from ship_plant.model import ShipParams
+from ship_plant.plant import ActuatorLimits
+from ship_plant.ros_interface import (clock_of, odometry, OdometryCdr, state_of, to_time,
+                                      wrench, WrenchCdr)
+from ship_sil.scenario import BUILTIN
 
 
 def _same_but_padding(mine: bytes, theirs: bytes) -> bool:
@@ -37,9 +48,10 @@ def test_odometry_bytes_are_rclpys_for_random_samples_and_frame_ids():
         pose = tuple(rng.uniform(-1e4, 1e4) for _ in range(7))
         twist = tuple(rng.uniform(-1e2, 1e2) for _ in range(6))
         theirs = serialize_message(_odometry_msg(ns, frame, child, pose, twist))
-        mine = cdr.OdometryEncoder(frame, child).encode(ns, pose, twist)
+        zero = (0.0,) * 36
+        mine = cdr.ODOMETRY.encoder(frame, child).encode(ns, *pose, *zero, *twist, *zero)
         assert _same_but_padding(mine, theirs), (frame, child)
-        assert cdr.decode_odometry(theirs) == (ns, pose, twist)
+        assert cdr.ODOMETRY.decode(theirs) == (ns, pose + zero + twist + zero)
         back = deserialize_message(mine, Odometry)  # rclpy reads ours back exactly
         assert (back.header.frame_id, back.child_frame_id) == (frame, child)
         assert back.pose.pose.orientation.w == pose[6] and back.twist.twist.angular.z == twist[5]
@@ -58,9 +70,9 @@ def test_wrench_bytes_are_rclpys_for_random_samples_and_frame_ids():
         f, t = m.wrench.force, m.wrench.torque
         f.x, f.y, f.z, t.x, t.y, t.z = values
         theirs = serialize_message(m)
-        mine = cdr.WrenchEncoder(frame).encode(ns, values[:3], values[3:])
+        mine = cdr.WRENCH.encoder(frame).encode(ns, *values)
         assert _same_but_padding(mine, theirs), frame
-        assert cdr.decode_wrench(theirs) == (ns, values)
+        assert cdr.WRENCH.decode(theirs) == (ns, values)
         assert deserialize_message(mine, WrenchStamped).header.frame_id == frame
 
 
@@ -85,7 +97,7 @@ def test_big_endian_cdr_goes_through_rclpys_deserializer():
     frame = b'base_link\0'
     be = (b'\x00\x00\x00\x00' + struct.pack('>iI', 3, 500) + struct.pack('>I', len(frame))
           + frame + bytes(2) + struct.pack('>6d', 1.5, 0.0, 0.0, 0.0, 0.0, -2.5))
-    assert cdr.decode_wrench(be) is None
+    assert cdr.WRENCH.decode(be) is None
     assert WrenchCdr.decode(be) == (3_000_000_500, (1.5, -2.5))
 
 
@@ -97,3 +109,35 @@ def test_a_truncated_payload_is_a_value_error(cut):
     if cut < 68:
         with pytest.raises(ValueError):
             WrenchCdr.decode(WrenchCdr().encode(1, 2.0, 3.0)[:cut])
+
+
+def test_reference_diagnostics_and_clock_bytes_are_rclpys():
+    sc = BUILTIN['paper']
+    planner = Planner(sc.model, sc.path, sc.period, sc.planner_substeps,
+                      init=sc.reference_initial)
+    law = BacksteppingController(ShipParams(), Gains(), ActuatorLimits(tau_u_max=1000.0))
+    enc, diag = ReferenceCdr(), DiagnosticsCdr()
+    saturated = set()
+    for k in range(200):
+        ref, ns = planner.reference(), k * 20_000_000
+        raw = enc.encode(ref, k, ns)
+        assert _same_but_padding(raw, serialize_message(reference_msg(ref, k, ns)))
+        got_ns, step, back = ReferenceCdr.decode(raw)
+        assert (got_ns, step) == (ns, k)
+        assert back == reference_of(deserialize_message(raw, ReferenceState))
+        cmd = law.compute(0.1 * k, -2.0, 0.3, 0.5, 0.01, -0.02, ref)
+        raw = diag.encode(ns, diagnostics_fields(cmd, k))
+        assert _same_but_padding(raw, serialize_message(diagnostics_msg(cmd, k, ns)))
+        assert deserialize_message(raw, ControllerDiagnostics).saturated == cmd.saturated
+        saturated.add(cmd.saturated)
+        raw = cdr.encode_clock(ns)
+        assert raw == serialize_message(Clock(clock=to_time(ns)))  # no padding in a Clock
+        assert clock_of(raw) == ns
+        planner.advance()
+    assert saturated == {False, True}  # both values of the bool went through
+    status = ControllerDiagnostics.STATUS_STALE_ODOMETRY
+    raw = diag.encode(7, watchdog_fields(status, 3))
+    theirs = serialize_message(watchdog_msg(status, 3, 7))
+    assert len(raw) == len(theirs)
+    back = deserialize_message(raw, ControllerDiagnostics)
+    assert back.status == status and math.isnan(back.x_e) and back.tau_u == 0.0

@@ -34,14 +34,14 @@ from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from ship_controller.backstepping import BacksteppingController, Gains
-from ship_controller.ros_messages import diagnostics_msg, watchdog_msg
+from ship_controller.ros_messages import diagnostics_fields, DiagnosticsCdr, watchdog_fields
 from ship_interfaces.msg import ControllerDiagnostics, ReferenceState
-from ship_planner.ros_messages import reference_of
+from ship_planner.ros_messages import ReferenceCdr
 from ship_plant.config import from_dict
 from ship_plant.model import ShipParams
 from ship_plant.plant import ActuatorLimits
 from ship_plant.ros_interface import (declare_record, declare_simple, finish_publishers,
-                                      from_time, OdometryCdr, period_ns, plausible_command,
+                                      OdometryCdr, period_ns, plausible_command,
                                       plausible_reference, plausible_state, QOS_DATA,
                                       read_record, ReadySignal, run_node, Timing,
                                       TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_ODOM,
@@ -85,8 +85,8 @@ class ControllerNode(Node):
         self.pub_diag = self.create_publisher(ControllerDiagnostics, TOPIC_DIAGNOSTICS,
                                               QOS_DATA)
         self.sub_ref = None
-        # Odometry in and commands out as serialized CDR: the lockstep's critical path
-        # (ship_plant.cdr); the bytes are those rclpy would make.
+        # Odometry and references in, commands and diagnostics out, as serialized CDR
+        # (ship_plant.cdr): the bytes rclpy would make, without its message objects.
         self.sub_odom = self.create_subscription(Odometry, TOPIC_ODOM, self.on_odom, QOS_DATA,
                                                  raw=True)
         self.ready = None
@@ -105,7 +105,7 @@ class ControllerNode(Node):
         self.zero_commands = 0
         self.t_odom = 0.0
         self.cmd_cdr = WrenchCdr()
-        self.diag_msg = ControllerDiagnostics()
+        self.diag_cdr = DiagnosticsCdr()
         self.watchdog_zero = 0
         self.counts = {'rejected_odom': 0, 'rejected_reference': 0, 'no_reference': 0,
                        'unsafe_command': 0, 'stale_odometry': 0, 'stale_reference': 0,
@@ -116,7 +116,7 @@ class ControllerNode(Node):
     def subscribe_reference(self) -> None:
         """Subscribe to the reference (the planner waits for this subscription)."""
         self.sub_ref = self.create_subscription(ReferenceState, TOPIC_REFERENCE,
-                                                self.on_reference, QOS_DATA)
+                                                self.on_reference, QOS_DATA, raw=True)
 
     def start(self) -> None:
         """Wait for the run's subscribers of commands and diagnostics; report ready.
@@ -179,26 +179,32 @@ class ControllerNode(Node):
         else:
             self.command(ns, state, *pair)
 
-    def on_reference(self, msg: ReferenceState) -> None:
-        ref = reference_of(msg)
+    def on_reference(self, raw: bytes) -> None:
+        try:
+            ns, step, ref = ReferenceCdr.decode(raw)
+        except ValueError as exc:
+            self.counts['rejected_reference'] += 1
+            self.get_logger().error(f'rejected a reference: {exc} '
+                                    f'({self.counts["rejected_reference"]} so far)',
+                                    throttle_duration_sec=1.0)
+            return
         if not plausible_reference(ref):
             self.counts['rejected_reference'] += 1
             self.get_logger().error(f'rejected a reference that is not finite or not possible '
                                     f'({self.counts["rejected_reference"]} so far)',
                                     throttle_duration_sec=1.0)
             return
-        ns = from_time(msg.header.stamp)
         if self.mode != 'lockstep':
             if self.queue and ns <= self.queue[-1][0]:
                 self.counts['reference_out_of_order'] += 1
                 return
-            self.queue.append((ns, msg.step, ref))
+            self.queue.append((ns, step, ref))
             return
         state = self.states.pop(ns, None)
         if state is None:
-            self.refs[ns] = (msg.step, ref)
+            self.refs[ns] = (step, ref)
         else:
-            self.command(ns, state, msg.step, ref)
+            self.command(ns, state, step, ref)
 
     def command(self, ns: int, state: tuple, step: int, ref) -> None:
         """Publish the command for stamp ns (reference sample step), and its diagnostics."""
@@ -210,7 +216,7 @@ class ControllerNode(Node):
             c = c._replace(tau_u=0.0, tau_r=0.0)
         self.pub_cmd.publish(self.cmd_cdr.encode(ns, c.tau_u, c.tau_r))
         self.timing.add(time.perf_counter() - self.t_odom)
-        self.pub_diag.publish(diagnostics_msg(c, step, ns, self.diag_msg))
+        self.pub_diag.publish(self.diag_cdr.encode(ns, diagnostics_fields(c, step)))
         self.published += 1
         if len(self.refs) > 1000:  # references of odometry samples that were lost
             for old in [t for t in self.refs if t < ns]:
@@ -242,7 +248,7 @@ class ControllerNode(Node):
             self.watchdog = status
         step = self.queue[-1][1] if self.queue else 0
         self.pub_cmd.publish(self.cmd_cdr.encode(now, 0.0, 0.0))
-        self.pub_diag.publish(watchdog_msg(status, step, now, self.diag_msg))
+        self.pub_diag.publish(self.diag_cdr.encode(now, watchdog_fields(status, step)))
         self.zero_commands += 1
         self.watchdog_zero += 1
 

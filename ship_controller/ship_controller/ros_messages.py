@@ -1,37 +1,63 @@
-"""Conversion of the controller's Diagnostics to ship_interfaces/ControllerDiagnostics."""
+"""Conversion of the controller's Diagnostics to ship_interfaces/ControllerDiagnostics.
+
+As message objects (diagnostics_msg, watchdog_msg) and as serialized CDR (DiagnosticsCdr,
+what the controller publishes; ship_plant.cdr). Both take their fields from
+diagnostics_fields and watchdog_fields.
+"""
 
 from ship_controller.backstepping import Command
 from ship_interfaces.msg import ControllerDiagnostics
+from ship_plant import cdr
 from ship_plant.frames import WORLD_FRAME
 from ship_plant.ros_interface import to_time
+
+#: ControllerDiagnostics after its header: uint64 step, 9 float64 (x_e ... tau_r), bool
+#: saturated, uint8 status.
+LAYOUT = cdr.StampedLayout('ControllerDiagnostics', 'Q' + 'd' * 9 + '?B')
+FIELDS = ('step', 'x_e', 'y_e', 'psi_e', 'z_u', 'z_v', 'z_r', 'v4', 'tau_u', 'tau_r',
+          'saturated', 'status')
+
+
+def diagnostics_fields(cmd: Command, k: int) -> tuple:
+    """Return the FIELDS of the diagnostics of command k (the law's own command)."""
+    d = cmd.diag
+    return (k, d.x_e, d.y_e, d.psi_e, d.z_u, d.z_v, d.z_r, d.v4, d.tau_u, d.tau_r,
+            cmd.saturated, ControllerDiagnostics.STATUS_OK)
+
+
+def watchdog_fields(status: int, k: int) -> tuple:
+    """Return the FIELDS of a watchdog's zero command: errors NaN, tau zero, status set."""
+    nan = float('nan')
+    return (k, nan, nan, nan, nan, nan, nan, nan, 0.0, 0.0, False, status)
+
+
+class DiagnosticsCdr:
+    """ControllerDiagnostics as serialized CDR: the bytes rclpy makes of the same fields."""
+
+    def __init__(self):
+        self.encoder = LAYOUT.encoder(WORLD_FRAME)
+
+    def encode(self, ns: int, fields: tuple) -> bytes:
+        """Return the CDR of the diagnostics stamped ns with FIELDS fields."""
+        return self.encoder.encode(ns, *fields)
+
+
+def _filled(msg: ControllerDiagnostics, ns: int, fields: tuple) -> ControllerDiagnostics:
+    msg = msg or ControllerDiagnostics()
+    msg.header.stamp = to_time(ns)
+    msg.header.frame_id = WORLD_FRAME
+    for name, value in zip(FIELDS, fields):
+        setattr(msg, name, value)
+    return msg
 
 
 def diagnostics_msg(cmd: Command, k: int, ns: int,
                     msg: ControllerDiagnostics = None) -> ControllerDiagnostics:
     """Fill (or make) the diagnostics message of command k stamped ns nanoseconds."""
-    msg = msg or ControllerDiagnostics()
-    msg.status = ControllerDiagnostics.STATUS_OK
-    d = cmd.diag
-    msg.header.stamp = to_time(ns)
-    msg.header.frame_id = WORLD_FRAME
-    msg.step = k
-    msg.x_e, msg.y_e, msg.psi_e = d.x_e, d.y_e, d.psi_e
-    msg.z_u, msg.z_v, msg.z_r, msg.v4 = d.z_u, d.z_v, d.z_r, d.v4
-    msg.tau_u, msg.tau_r = d.tau_u, d.tau_r
-    msg.saturated = cmd.saturated
-    return msg
+    return _filled(msg, ns, diagnostics_fields(cmd, k))
 
 
 def watchdog_msg(status: int, k: int, ns: int,
                  msg: ControllerDiagnostics = None) -> ControllerDiagnostics:
     """Fill (or make) the diagnostics of a watchdog's zero command: errors NaN, status set."""
-    msg = msg or ControllerDiagnostics()
-    msg.header.stamp = to_time(ns)
-    msg.header.frame_id = WORLD_FRAME
-    msg.step = k
-    nan = float('nan')
-    msg.x_e = msg.y_e = msg.psi_e = msg.z_u = msg.z_v = msg.z_r = msg.v4 = nan
-    msg.tau_u = msg.tau_r = 0.0
-    msg.saturated = False
-    msg.status = status
-    return msg
+    return _filled(msg, ns, watchdog_fields(status, k))

@@ -32,11 +32,12 @@ from rosgraph_msgs.msg import Clock
 from ship_interfaces.msg import ReferenceState
 from ship_planner.paths import path_from_dict, PATHS, Sinusoid
 from ship_planner.planner import Planner, ReferenceInitial
-from ship_planner.ros_messages import reference_msg
+from ship_planner.ros_messages import ReferenceCdr
 from ship_plant.config import from_dict
 from ship_plant.model import ShipParams
-from ship_plant.ros_interface import (declare_record, declare_simple, finish_publishers,
-                                      from_time, period_ns, QOS_DATA, QOS_LATEST, read_record,
+from ship_plant.ros_interface import (clock_of, declare_record, declare_simple,
+                                      finish_publishers, period_ns, QOS_DATA, QOS_LATEST,
+                                      read_record,
                                       ReadyGate, ReadySignal, run_node, stamp_ns, TOPIC_CLOCK,
                                       TOPIC_ODOM, TOPIC_REFERENCE, wait_for_publishers,
                                       wait_for_subscribers)
@@ -79,11 +80,11 @@ class PlannerNode(Node):
         self.pub = self.create_publisher(ReferenceState, TOPIC_REFERENCE, QOS_DATA)
         if self.mode != 'external':
             self.sub_clock = self.create_subscription(Clock, TOPIC_CLOCK, self.on_clock,
-                                                      QOS_LATEST)
+                                                      QOS_LATEST, raw=True)
             self.ready = ReadySignal(self)
             self.readers = ReadyGate.declare(self, 'the first window')
         self.t0_ns = 0  # stamp of sample 0
-        self.msg = ReferenceState()
+        self.ref_cdr = ReferenceCdr()  # published as serialized CDR (ship_plant.cdr)
         self.done = False
         self.exit_code = 0
 
@@ -128,15 +129,19 @@ class PlannerNode(Node):
         k_end = min(k_end, self.steps)
         pl = self.planner
         while pl.k < k_end:
-            self.pub.publish(reference_msg(pl.reference(), pl.k,
-                                           self.t0_ns + stamp_ns(pl.k, self.period_ns),
-                                           self.msg))
+            self.pub.publish(self.ref_cdr.encode(pl.reference(), pl.k,
+                                                 self.t0_ns + stamp_ns(pl.k, self.period_ns)))
             pl.advance()
         self.done = pl.k >= self.steps
 
-    def on_clock(self, msg: Clock) -> None:
+    def on_clock(self, raw: bytes) -> None:
         self.ready.stop()
-        self.publish_until(from_time(msg.clock) // self.period_ns + 1 + self.lookahead)
+        try:
+            ns = clock_of(raw)
+        except ValueError as exc:
+            self.get_logger().error(f'ignored a /clock sample: {exc}', throttle_duration_sec=1.0)
+            return
+        self.publish_until(ns // self.period_ns + 1 + self.lookahead)
 
     def finish(self) -> None:
         """Wait until the controller and recorder have every sample."""

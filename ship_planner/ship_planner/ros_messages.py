@@ -1,9 +1,17 @@
-"""Conversions between the planner's Reference and ship_interfaces/ReferenceState."""
+"""Conversions between the planner's Reference and ship_interfaces/ReferenceState.
+
+As message objects (reference_msg, reference_of) and as serialized CDR (ReferenceCdr, what
+the planner publishes and the controller takes; ship_plant.cdr).
+"""
 
 from ship_interfaces.msg import ReferenceState
 from ship_planner.planner import Reference
+from ship_plant import cdr
 from ship_plant.frames import WORLD_FRAME
-from ship_plant.ros_interface import from_time, to_time
+from ship_plant.ros_interface import decode_or_deserialize, from_time, to_time
+
+#: ReferenceState after its header: uint64 step, then the 11 float64 of Reference after t.
+LAYOUT = cdr.StampedLayout('ReferenceState', 'Q' + 'd' * 11)
 
 
 def reference_msg(ref: Reference, k: int, ns: int, msg: ReferenceState = None) -> ReferenceState:
@@ -21,3 +29,21 @@ def reference_of(msg: ReferenceState) -> Reference:
     """Return the Reference carried by a message (t in seconds from its stamp)."""
     return Reference(from_time(msg.header.stamp) * 1e-9, msg.x, msg.y, msg.yaw, msg.u, msg.v,
                      msg.r, msg.du, msg.dv, msg.dr, msg.tau_u, msg.tau_r)
+
+
+class ReferenceCdr:
+    """ReferenceState as serialized CDR: the bytes rclpy makes of reference_msg()."""
+
+    def __init__(self):
+        self.encoder = LAYOUT.encoder(WORLD_FRAME)
+
+    def encode(self, ref: Reference, k: int, ns: int) -> bytes:
+        """Return the CDR of reference_msg(ref, k, ns)."""
+        return self.encoder.encode(ns, k, *ref[1:])
+
+    @staticmethod
+    def decode(raw: bytes) -> tuple:
+        """Return (stamp ns, step, Reference) of a received payload; ValueError if broken."""
+        ns, f = decode_or_deserialize(LAYOUT, raw, ReferenceState, lambda m: (
+            m.step, m.x, m.y, m.yaw, m.u, m.v, m.r, m.du, m.dv, m.dr, m.tau_u, m.tau_r))
+        return ns, f[0], Reference(ns * 1e-9, *f[1:])

@@ -1,27 +1,29 @@
-"""CDR codecs of the two messages on the lockstep's critical path: Odometry, WrenchStamped.
+"""CDR codecs of the SIL's per-step messages: stamped messages of fixed layout, and Clock.
 
 Every lockstep step is one round trip: the plant's odometry to the controller, the
-controller's command back. rclpy turns a received message into a tree of Python objects
-(Odometry: 11 of them and two numpy arrays, 37 us here) and a published one back into C
-structs, which is most of what the nodes do per step besides waiting. The plant and the
-controller therefore publish and take these two types as serialized CDR (rclpy's ``raw``
-subscriptions, ``publish(bytes)``), encoded and decoded here with :mod:`struct`. The bytes
-are exactly those of ``rclpy.serialization.serialize_message`` (test_cdr.py checks it for
-random values and frame ids), so every other reader, and the bag, sees no difference.
+controller's command back, with the reference, the diagnostics and /clock beside it. rclpy
+turns a received message into a tree of Python objects (Odometry: 11 of them and two numpy
+arrays, 37 us here) and a published one back into C structs, which was most of what the
+nodes did per step besides waiting. The nodes therefore publish and take these types as
+serialized CDR (rclpy's ``raw`` subscriptions, ``publish(bytes)``), encoded and decoded here
+with :mod:`struct`. The bytes are those of ``rclpy.serialization.serialize_message``
+(test_cdr.py checks it for random values and frame ids), except that padding is zero where
+rclpy leaves it uninitialised; every other reader, and the bag, sees standard messages.
 
 Layout (OMG CDR, little endian, encapsulation ``00 01 00 00``): a primitive is aligned to
 its size counted from the end of the 4-byte encapsulation header; a string is a uint32
-length that counts its NUL, then its bytes and the NUL.
+length that counts its NUL, then its bytes and the NUL. A :class:`StampedLayout` is a
+std_msgs/Header (int32 sec, uint32 nanosec, string frame_id), then some strings, then
+primitives given as :mod:`struct` codes, for example
 
-* std_msgs/Header: int32 sec, uint32 nanosec, string frame_id.
-* nav_msgs/Odometry: Header, string child_frame_id, then 85 float64: pose position (3),
-  orientation (4), covariance (36), twist linear (3), angular (3), covariance (36).
-* geometry_msgs/WrenchStamped: Header, then 6 float64: force (3), torque (3).
+* nav_msgs/Odometry: one string (child_frame_id), then 85 ``d``: pose position (3),
+  orientation (4), covariance (36), twist linear (3), angular (3), covariance (36);
+* geometry_msgs/WrenchStamped: 6 ``d``: force (3), torque (3).
 
 Decoders return None for a payload that is not plain little-endian CDR (another
-representation is legal in DDS; ship_plant.ros_interface then falls back to rclpy's
-deserializer) and raise ValueError for one that is too short for its own lengths. No rclpy
-here: this is pure byte layout.
+representation is legal in DDS; the callers then fall back to rclpy's deserializer) and
+raise ValueError for one that is too short for its own lengths. No rclpy here: this is pure
+byte layout.
 """
 
 import struct
@@ -29,12 +31,9 @@ import struct
 #: Encapsulation header of plain CDR, little endian (representation id 0x0001, options 0).
 CDR_LE = b'\x00\x01\x00\x00'
 _HEADER = 4
+_STAMP = struct.Struct('<iI')
 _STAMP_LEN = struct.Struct('<iII')  # sec, nanosec, frame_id length
 _U32 = struct.Struct('<I')
-_POSE = struct.Struct('<7d')  # position x, y, z, orientation x, y, z, w
-_TWIST = struct.Struct('<6d')  # linear x, y, z, angular x, y, z
-_STAMP = struct.Struct('<iI')
-_COVARIANCE = 36 * 8
 NS_PER_S = 1_000_000_000
 
 
@@ -49,93 +48,96 @@ def _string(text: str, offset: int) -> bytes:
     return bytes(_align(offset, 4) - offset) + _U32.pack(len(data)) + data
 
 
-def _skip_string(raw: bytes, offset: int) -> int:
+def _skip_string(raw: bytes, offset: int, what: str) -> int:
     """Return the offset after the string at offset (aligned to 4 first)."""
     offset = _align(offset, 4)
-    (n,) = _U32.unpack_from(raw, offset)
+    try:
+        (n,) = _U32.unpack_from(raw, offset)
+    except struct.error:
+        raise ValueError(f'truncated {what}: {len(raw)} bytes, a string length at '
+                         f'{offset}') from None
     return offset + 4 + n
 
 
-def _decode_header(raw: bytes, what: str):
-    """Return (stamp ns, offset after frame_id) of a stamped message, or None if not CDR LE."""
+def _body(codes: str, offset: int) -> struct.Struct:
+    """Return the Struct of primitives (struct codes) that start at offset, padding included."""
+    fmt = ''
+    for code in codes:
+        size = struct.calcsize(code)
+        pad = _align(offset, size) - offset
+        fmt += 'x' * pad + code
+        offset += pad + size
+    return struct.Struct('<' + fmt)
+
+
+class StampedLayout:
+    """A Header, ``strings`` strings, then the primitives ``codes`` (see the module doc)."""
+
+    def __init__(self, name: str, codes: str, strings: int = 0):
+        self.name = name
+        self.codes = codes
+        self.strings = strings
+        self._bodies = {}  # the body's Struct by its offset modulo 8 (decoding)
+
+    def encoder(self, frame_id: str, *strings: str) -> 'StampedEncoder':
+        """Return an encoder of samples with these (fixed) frame_id and strings."""
+        if len(strings) != self.strings:
+            raise ValueError(f'{self.name}: {self.strings} strings after the header, got '
+                             f'{len(strings)}')
+        return StampedEncoder(self, frame_id, strings)
+
+    def decode(self, raw: bytes):
+        """Return (stamp ns, the primitives as a tuple) of a payload, or None (not CDR LE)."""
+        if raw[:2] != CDR_LE[:2]:
+            return None
+        if len(raw) < _STAMP_LEN.size + _HEADER:
+            raise ValueError(f'truncated {self.name}: {len(raw)} bytes')
+        sec, nsec, n = _STAMP_LEN.unpack_from(raw, _HEADER)
+        offset = _HEADER + 12 + n
+        for _ in range(self.strings):
+            offset = _skip_string(raw, offset, self.name)
+        body = self._bodies.get(offset % 8)
+        if body is None:
+            body = self._bodies[offset % 8] = _body(self.codes, offset)
+        if len(raw) < offset + body.size:
+            raise ValueError(f'truncated {self.name}: {len(raw)} bytes, its fields need '
+                             f'{offset + body.size}')
+        return sec * NS_PER_S + nsec, body.unpack_from(raw, offset)
+
+
+class StampedEncoder:
+    """Serializes samples of one StampedLayout with fixed strings into a reused buffer."""
+
+    def __init__(self, layout: StampedLayout, frame_id: str, strings: tuple):
+        head = CDR_LE + _STAMP.pack(0, 0) + _string(frame_id, _HEADER + 8)
+        for text in strings:
+            head += _string(text, len(head))
+        self.at = len(head)
+        self.body = _body(layout.codes, self.at)
+        self.buf = bytearray(head + bytes(self.body.size))
+
+    def encode(self, ns: int, *values) -> bytes:
+        """Return the CDR of the sample stamped ns [ns] with these primitives."""
+        buf = self.buf
+        _STAMP.pack_into(buf, _HEADER, ns // NS_PER_S, ns % NS_PER_S)
+        self.body.pack_into(buf, self.at, *values)
+        return bytes(buf)
+
+
+ODOMETRY = StampedLayout('Odometry', 'd' * 85, strings=1)
+WRENCH = StampedLayout('WrenchStamped', 'd' * 6)
+
+
+def encode_clock(ns: int) -> bytes:
+    """Return the CDR of a rosgraph_msgs/Clock of ns nanoseconds (builtin_interfaces/Time)."""
+    return CDR_LE + _STAMP.pack(ns // NS_PER_S, ns % NS_PER_S)
+
+
+def decode_clock(raw: bytes):
+    """Return the nanoseconds of a Clock's CDR, or None (not CDR LE)."""
     if raw[:2] != CDR_LE[:2]:
         return None
-    try:
-        sec, nsec, n = _STAMP_LEN.unpack_from(raw, _HEADER)
-    except struct.error as exc:
-        raise ValueError(f'truncated {what} ({len(raw)} bytes): {exc}') from None
-    end = _HEADER + 12 + n
-    _check_length(raw, end, what)
-    return sec * NS_PER_S + nsec, end
-
-
-def _check_length(raw: bytes, end: int, what: str) -> None:
-    if len(raw) < end:
-        raise ValueError(f'truncated {what}: {len(raw)} bytes, its fields need {end}')
-
-
-def _stamped(frame_id: str) -> bytes:
-    """Return the header bytes of a stamped message with a zero stamp."""
-    return CDR_LE + _STAMP.pack(0, 0) + _string(frame_id, _HEADER + 8)
-
-
-class OdometryEncoder:
-    """Serializes Odometry samples with fixed frame ids: pose, twist, stamp; zero covariance."""
-
-    def __init__(self, frame_id: str, child_frame_id: str):
-        head = _stamped(frame_id)
-        head += _string(child_frame_id, len(head))
-        self.pose_at = _align(len(head), 8)
-        self.twist_at = self.pose_at + _POSE.size + _COVARIANCE
-        size = self.twist_at + _TWIST.size + _COVARIANCE
-        self.buf = bytearray(head + bytes(size - len(head)))
-
-    def encode(self, ns: int, pose: tuple, twist: tuple) -> bytes:
-        """Return the CDR of the sample stamped ns [ns]; pose (x, y, z, qx, qy, qz, qw)."""
-        buf = self.buf
-        _STAMP.pack_into(buf, _HEADER, ns // NS_PER_S, ns % NS_PER_S)
-        _POSE.pack_into(buf, self.pose_at, *pose)
-        _TWIST.pack_into(buf, self.twist_at, *twist)
-        return bytes(buf)
-
-
-def decode_odometry(raw: bytes):
-    """Return (stamp ns, pose 7-tuple, twist 6-tuple) of an Odometry's CDR, or None."""
-    header = _decode_header(raw, 'Odometry')
-    if header is None:
-        return None
-    ns, offset = header
-    try:
-        offset = _align(_skip_string(raw, offset), 8)  # child_frame_id
-    except struct.error as exc:
-        raise ValueError(f'truncated Odometry ({len(raw)} bytes): {exc}') from None
-    twist_at = offset + _POSE.size + _COVARIANCE
-    _check_length(raw, twist_at + _TWIST.size + _COVARIANCE, 'Odometry')
-    return ns, _POSE.unpack_from(raw, offset), _TWIST.unpack_from(raw, twist_at)
-
-
-class WrenchEncoder:
-    """Serializes WrenchStamped samples with a fixed frame id."""
-
-    def __init__(self, frame_id: str):
-        head = _stamped(frame_id)
-        self.wrench_at = _align(len(head), 8)
-        self.buf = bytearray(head + bytes(self.wrench_at + _TWIST.size - len(head)))
-
-    def encode(self, ns: int, force: tuple, torque: tuple) -> bytes:
-        """Return the CDR of the wrench stamped ns [ns]; force [N], torque [N m] (x, y, z)."""
-        buf = self.buf
-        _STAMP.pack_into(buf, _HEADER, ns // NS_PER_S, ns % NS_PER_S)
-        _TWIST.pack_into(buf, self.wrench_at, *force, *torque)
-        return bytes(buf)
-
-
-def decode_wrench(raw: bytes):
-    """Return (stamp ns, (fx, fy, fz, tx, ty, tz)) of a WrenchStamped's CDR, or None."""
-    header = _decode_header(raw, 'WrenchStamped')
-    if header is None:
-        return None
-    ns, offset = header
-    offset = _align(offset, 8)
-    _check_length(raw, offset + _TWIST.size, 'WrenchStamped')
-    return ns, _TWIST.unpack_from(raw, offset)
+    if len(raw) < _HEADER + _STAMP.size:
+        raise ValueError(f'truncated Clock: {len(raw)} bytes')
+    sec, nsec = _STAMP.unpack_from(raw, _HEADER)
+    return sec * NS_PER_S + nsec

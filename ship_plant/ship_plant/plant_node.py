@@ -31,6 +31,7 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
+from ship_plant.cdr import encode_clock
 from ship_plant.config import from_dict
 from ship_plant.environment import OdometryNoise, OdometrySensor
 from ship_plant.model import ShipParams
@@ -38,7 +39,7 @@ from ship_plant.plant import ActuatorLimits, Disturbance, Plant, ShipState
 from ship_plant.ros_interface import (declare_record, declare_simple, finish_publishers,
                                       MAX_EFFORT, OdometryCdr, period_ns, plausible_command,
                                       QOS_DATA, read_record, ReadyGate, run_node, stamp_ns,
-                                      Timing, to_time, TOPIC_CLOCK, TOPIC_COMMAND, TOPIC_ODOM,
+                                      Timing, TOPIC_CLOCK, TOPIC_COMMAND, TOPIC_ODOM,
                                       TOPIC_TRUTH, wait_for_publishers, wait_for_subscribers,
                                       WrenchCdr)
 
@@ -94,12 +95,11 @@ class PlantNode(Node):
             self.pub_truth = self.create_publisher(Odometry, TOPIC_TRUTH, QOS_DATA)
         self.held = (0.0, 0.0)  # the last command: what the actuators keep on a lost sample
         self.pub_clock = self.create_publisher(Clock, TOPIC_CLOCK, QOS_DATA)
-        # Odometry out and commands in as serialized CDR: the lockstep's critical path
-        # (ship_plant.cdr); the bytes are those rclpy would make.
+        # Odometry and /clock out, commands in, as serialized CDR (ship_plant.cdr): the bytes
+        # rclpy would make, without its message objects.
         self.sub_cmd = self.create_subscription(WrenchStamped, TOPIC_COMMAND, self.on_command,
                                                 QOS_DATA, raw=True)
         self.odom_cdr = OdometryCdr()
-        self.clock_msg = Clock()
         self.latest = None  # realtime: (stamp ns, tau_u, tau_r) of the newest command
         self.counts = {'stale': 0, 'rejected': 0, 'late': 0, 'timeouts': 0}
         self.dropped = 0
@@ -147,8 +147,7 @@ class PlantNode(Node):
             if measured is not None:
                 self.pub_odom.publish(self.odom_cdr.encode(ns, *measured))
                 self.published += 1
-            self.clock_msg.clock = to_time(ns)
-            self.pub_clock.publish(self.clock_msg)
+            self.pub_clock.publish(encode_clock(ns))
             if self.pub_truth is not None:
                 self.pub_truth.publish(self.odom_cdr.encode(ns, *self.plant.state))
             if measured is not None:

@@ -43,10 +43,12 @@ too); the plant publishes sample 0 only when every reader node of the run has
 (:class:`ReadyGate`). The planner also waits for the controller's and the recorder's words,
 and for their acknowledgement of its first window, before it sends its own.
 
-Messages: the plant and the controller publish and take odometry and commands as serialized
-CDR (:class:`OdometryCdr`, :class:`WrenchCdr`, ship_plant.cdr), the bytes rclpy would make
-from :func:`odometry` and :func:`wrench`; both paths share :func:`pose_twist` and
-:func:`state_of_fields`, so each convention is still written once.
+Messages: the SIL's nodes publish and take their per-step messages as serialized CDR
+(ship_plant.cdr): odometry and commands through :class:`OdometryCdr` and :class:`WrenchCdr`,
+the bytes rclpy would make from :func:`odometry` and :func:`wrench` (both paths share
+:func:`pose_twist` and :func:`state_of_fields`, so each convention is still written once);
+/clock through :func:`clock_of` and ship_plant.cdr.encode_clock; the reference and the
+diagnostics in ship_planner.ros_messages and ship_controller.ros_messages.
 
 Time: sample k of a run is stamped t_k = k * period, computed in integer nanoseconds
 (:func:`stamp_ns`), so stamps match exactly between nodes and a command is matched to its
@@ -175,57 +177,83 @@ def command_of(msg: WrenchStamped) -> tuple:
     return msg.wrench.force.x, msg.wrench.torque.z
 
 
-class OdometryCdr:
-    """Odometry as serialized CDR (ship_plant.cdr), the bytes rclpy would send for odometry().
+_ZERO_COVARIANCE = (0.0,) * 36
 
-    The plant publishes, and the controller takes, odometry this way (the lockstep's
-    critical path); other readers see the same message.
+
+def decode_or_deserialize(layout: cdr.StampedLayout, raw: bytes, msg_type, fields):
+    """Return (stamp ns, primitives) of a received payload of layout (ship_plant.cdr).
+
+    A payload that is not plain little-endian CDR goes through rclpy's deserializer, and
+    fields(msg) gives its primitives. ValueError for a payload that cannot be read.
     """
-
-    def __init__(self):
-        self.encoder = cdr.OdometryEncoder(WORLD_FRAME, BODY_FRAME)
-
-    def encode(self, ns: int, x: float, y: float, psi: float, u: float, v: float,
-               r: float) -> bytes:
-        """Return the CDR of odometry(ns, x, y, psi, u, v, r)."""
-        return self.encoder.encode(ns, *pose_twist(x, y, psi, u, v, r))
-
-    @staticmethod
-    def decode(raw: bytes) -> typing.Tuple[int, tuple]:
-        """Return (stamp ns, (x, y, psi, u, v, r)) of received odometry; ValueError if broken."""
-        fields = cdr.decode_odometry(raw)
-        if fields is None:  # not plain little-endian CDR: rclpy's deserializer reads it
-            msg = _deserialize(raw, Odometry)
-            return from_time(msg.header.stamp), state_of(msg)
-        return fields[0], state_of_fields(*fields[1:])
+    got = layout.decode(raw)
+    if got is not None:
+        return got
+    msg = deserialize(raw, msg_type)
+    return from_time(msg.header.stamp), fields(msg)
 
 
-class WrenchCdr:
-    """The surge/yaw command as serialized CDR, the bytes rclpy would send for wrench()."""
-
-    def __init__(self):
-        self.encoder = cdr.WrenchEncoder(BODY_FRAME)
-
-    def encode(self, ns: int, tau_u: float, tau_r: float) -> bytes:
-        """Return the CDR of wrench(ns, tau_u, tau_r)."""
-        return self.encoder.encode(ns, (tau_u, 0.0, 0.0), (0.0, 0.0, tau_r))
-
-    @staticmethod
-    def decode(raw: bytes) -> typing.Tuple[int, tuple]:
-        """Return (stamp ns, (tau_u, tau_r)) of a received command; ValueError if broken."""
-        fields = cdr.decode_wrench(raw)
-        if fields is None:
-            msg = _deserialize(raw, WrenchStamped)
-            return from_time(msg.header.stamp), command_of(msg)
-        return fields[0], (fields[1][0], fields[1][5])
-
-
-def _deserialize(raw: bytes, msg_type):
+def deserialize(raw: bytes, msg_type):
+    """Return rclpy's message of a payload; ValueError if it cannot be read."""
     from rclpy.serialization import deserialize_message
     try:
         return deserialize_message(raw, msg_type)
     except Exception as exc:  # noqa: B902 - rclpy raises its own error types here
         raise ValueError(f'cannot deserialize {msg_type.__name__}: {exc}') from None
+
+
+class OdometryCdr:
+    """Odometry as serialized CDR (ship_plant.cdr): the bytes rclpy makes of odometry()."""
+
+    def __init__(self):
+        self.encoder = cdr.ODOMETRY.encoder(WORLD_FRAME, BODY_FRAME)
+
+    def encode(self, ns: int, x: float, y: float, psi: float, u: float, v: float,
+               r: float) -> bytes:
+        """Return the CDR of odometry(ns, x, y, psi, u, v, r)."""
+        pose, twist = pose_twist(x, y, psi, u, v, r)
+        return self.encoder.encode(ns, *pose, *_ZERO_COVARIANCE, *twist, *_ZERO_COVARIANCE)
+
+    @staticmethod
+    def decode(raw: bytes) -> typing.Tuple[int, tuple]:
+        """Return (stamp ns, (x, y, psi, u, v, r)) of received odometry; ValueError if broken."""
+        ns, f = decode_or_deserialize(cdr.ODOMETRY, raw, Odometry, _odometry_fields)
+        return ns, state_of_fields(f[0:7], f[43:49])
+
+
+def _odometry_fields(msg: Odometry) -> tuple:
+    p, o, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+    return ((p.x, p.y, p.z, o.x, o.y, o.z, o.w) + tuple(msg.pose.covariance)
+            + (t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z)
+            + tuple(msg.twist.covariance))
+
+
+class WrenchCdr:
+    """The surge/yaw command as serialized CDR: the bytes rclpy makes of wrench()."""
+
+    def __init__(self):
+        self.encoder = cdr.WRENCH.encoder(BODY_FRAME)
+
+    def encode(self, ns: int, tau_u: float, tau_r: float) -> bytes:
+        """Return the CDR of wrench(ns, tau_u, tau_r)."""
+        return self.encoder.encode(ns, tau_u, 0.0, 0.0, 0.0, 0.0, tau_r)
+
+    @staticmethod
+    def decode(raw: bytes) -> typing.Tuple[int, tuple]:
+        """Return (stamp ns, (tau_u, tau_r)) of a received command; ValueError if broken."""
+        ns, f = decode_or_deserialize(cdr.WRENCH, raw, WrenchStamped, lambda m: (
+            m.wrench.force.x, m.wrench.force.y, m.wrench.force.z,
+            m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z))
+        return ns, (f[0], f[5])
+
+
+def clock_of(raw: bytes) -> int:
+    """Return the nanoseconds of a received /clock payload; ValueError if broken."""
+    ns = cdr.decode_clock(raw)
+    if ns is not None:
+        return ns
+    from rosgraph_msgs.msg import Clock
+    return from_time(deserialize(raw, Clock).clock)
 
 
 def all_finite(values) -> bool:
@@ -503,6 +531,24 @@ class Timing:
             {'n': len(s), 'p50_us': pct(0.5), 'p99_us': pct(0.99), 'max_us': pct(1.0)}))
 
 
+#: How often a spinning loop looks at its nodes' ``done`` flags [s of wall time]. In between,
+#: the executor dispatches every callback without coming back to Python: against one
+#: spin_once() per callback that made an in-process lockstep step 260 and 233 us instead of
+#: 285 and 303 us (alternating runs of the paper scenario). A loop so ends at most this much
+#: later than its last step (shut-down, not stepping).
+DONE_POLL = 0.05
+
+
+def spin_until_done(executor, nodes, between=None) -> None:
+    """Spin until every node's ``done`` is true; call between() at every look (if given)."""
+    from rclpy.task import Future
+    never = Future()
+    while not all(n.done for n in nodes):
+        executor.spin_until_future_complete(never, timeout_sec=DONE_POLL)
+        if between is not None:
+            between()
+
+
 def run_node(factory, args=None) -> int:
     """Run a SIL node until it is done: the common main() of every node.
 
@@ -526,8 +572,7 @@ def run_node(factory, args=None) -> int:
             import cProfile
             prof = cProfile.Profile()
             prof.enable()
-        while not node.done:
-            executor.spin_once(timeout_sec=1.0)
+        spin_until_done(executor, (node,))
         if profile_dir:
             prof.disable()
             prof.dump_stats(os.path.join(profile_dir, f'{node.get_name()}.prof'))

@@ -35,7 +35,7 @@ from ship_controller.controller_node import ControllerNode
 from ship_planner.planner_node import PlannerNode
 from ship_plant.config import ConfigError
 from ship_plant.plant_node import PlantNode
-from ship_plant.ros_interface import make_executor
+from ship_plant.ros_interface import make_executor, spin_until_done
 
 from ship_sil.recorder import RecorderNode
 
@@ -88,16 +88,17 @@ def start(nodes: dict, executor) -> None:
 
 def spin(nodes: dict, executor) -> None:
     """Spin until the loop's nodes are done; progress on stdout while there is a recorder."""
-    loop = [n for name, n in nodes.items() if name != 'recorder']
-    plant = nodes['plant']  # done last in lockstep: the others' test is only needed then
     rec = nodes.get('recorder')
-    last = time.monotonic()
-    while not plant.done or not all(n.done for n in loop):
-        executor.spin_once(timeout_sec=1.0)
-        if rec is not None and time.monotonic() - last > 0.5:  # display and flushing only
-            last = time.monotonic()
+    last = [time.monotonic()]
+
+    def progress():
+        if rec is not None and time.monotonic() - last[0] > 0.5:  # display and flushing only
+            last[0] = time.monotonic()
             rec.writer.flush()
             print(json.dumps(rec.progress()), flush=True)
+
+    spin_until_done(executor, [n for name, n in nodes.items() if name != 'recorder'],
+                    progress)
 
 
 def main(argv=None) -> int:
