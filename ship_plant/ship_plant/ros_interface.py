@@ -533,9 +533,9 @@ class Timing:
 
 #: How often a spinning loop looks at its nodes' ``done`` flags [s of wall time]. In between,
 #: the executor dispatches every callback without coming back to Python: against one
-#: spin_once() per callback that made an in-process lockstep step 260 and 233 us instead of
-#: 285 and 303 us (alternating runs of the paper scenario). A loop so ends at most this much
-#: later than its last step (shut-down, not stepping).
+#: spin_once() per callback that made an in-process lockstep step 238-300 us (median 263)
+#: instead of 281-291 us (median 284), in 4 alternating pairs of 200 s runs. A loop so ends
+#: at most this much later than its last step (shut-down, not stepping).
 DONE_POLL = 0.05
 
 
