@@ -264,9 +264,9 @@ def run(args) -> int:
     t_end = time.monotonic()
     final = sil.final or {}
     phases = {'total': t_end - t0, 'stepping': wall}
-    if final.get('first_message') is not None:
-        phases = {'bring_up': final['first_message'] - t0,
-                  'stepping': final['last_message'] - final['first_message'],
+    if final.get('first_step') is not None:
+        phases = {'bring_up': final['first_step'] - t0,
+                  'stepping': final['last_message'] - final['first_step'],
                   'shut_down': t_end - final['last_message'], 'total': t_end - t0}
     summary(scenario, bag, final.get('final'), phases, sil.reports(), mode)
     return 0

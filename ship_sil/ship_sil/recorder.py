@@ -10,9 +10,10 @@ It stops on SIGINT or SIGTERM: it first takes every message still queued, then f
 the MCAP file and writes metadata.yaml. While it runs it prints one JSON line about twice a
 second on stdout (sim time, or the time since the first reference when there is no /clock;
 messages; position error) for run_sil.py's progress display,
-and a final ``{"final": {topic: count}, "first_message": t, "last_message": t}`` line, with
-the CLOCK_MONOTONIC times of the first and last message (run_sil.py reports bring-up,
-stepping and shut-down from them).
+and a final ``{"final": {topic: count}, "first_step": t, "last_message": t}`` line, with
+the CLOCK_MONOTONIC times of the loop's first step (the first /clock, or the first message of
+a run without /clock) and of the last message (run_sil.py reports bring-up, stepping and
+shut-down from them).
 """
 
 import importlib
@@ -41,6 +42,16 @@ def message_class(type_name: str):
     return getattr(importlib.import_module(f'{pkg}.msg'), name)
 
 
+def _kind(topic: str, type_name: str):
+    """Return 'clock', 'diagnostics' or 'reference' for the topics the progress reads."""
+    if type_name == 'rosgraph_msgs/msg/Clock':
+        return 'clock'
+    for kind, name in (('diagnostics', TOPIC_DIAGNOSTICS), ('reference', TOPIC_REFERENCE)):
+        if topic.endswith('/' + name):
+            return kind
+    return None
+
+
 class RecorderNode(Node):
     """Writes every message of the configured topics to a bag."""
 
@@ -58,7 +69,7 @@ class RecorderNode(Node):
         self.ready = ReadySignal(self) if declare_simple(
             self, 'announce_ready', False, 'say on sil/ready when every subscription has '
             'matched its publisher') else None
-        self.entries = []  # [subscription, type, channel id or None, count]
+        self.entries = []  # [subscription, type, channel id or None, count, _kind()]
         self.diag_raw = None
         self.clock_ns = None
         self.origin_ns = None  # stamp of the first reference: t = 0 of a run without /clock
@@ -69,9 +80,12 @@ class RecorderNode(Node):
             i = len(self.entries)
             sub = self.create_subscription(cls, name, lambda data, i=i: self.on_message(i, data),
                                            QOS_DATA, raw=True)
-            self.entries.append([sub, type_name, None, 0])
+            self.entries.append([sub, type_name, None, 0, _kind(sub.topic_name, type_name)])
         self.total = 0
-        self.first_wall = self.last_wall = None  # for the reported stepping time only
+        # Wall times of the loop's first step (the first /clock; the first message of a run
+        # without /clock) and of the last message: the reported stepping time, nothing else.
+        self.first_wall = self.last_wall = None
+        self.has_clock = any(e[4] == 'clock' for e in self.entries)
 
     def check_ready(self) -> None:
         """Send the ready word once every subscription has matched a publisher."""
@@ -80,7 +94,7 @@ class RecorderNode(Node):
             self.ready.send()
 
     def _channel(self, i: int) -> int:
-        sub, type_name, cid, _ = self.entries[i]
+        sub, type_name, cid = self.entries[i][:3]
         if cid is None:
             infos = self.get_publishers_info_by_topic(sub.topic_name)
             profiles = [info.qos_profile for info in infos] or [QOS_DATA]
@@ -90,22 +104,23 @@ class RecorderNode(Node):
 
     def on_message(self, i: int, data: bytes) -> None:
         self.last_wall = time.monotonic()
-        if self.first_wall is None:
-            self.first_wall = self.last_wall
         sec, nsec = _STAMP.unpack_from(data, 4)
         ns = sec * 1_000_000_000 + nsec
         entry = self.entries[i]
         self.writer.write(self._channel(i), data, ns, ns, entry[3])
         entry[3] += 1
         self.total += 1
-        if entry[1] == 'rosgraph_msgs/msg/Clock':
+        kind = entry[4]
+        if self.first_wall is None and (kind == 'clock' or not self.has_clock):
+            self.first_wall = self.last_wall  # (references come before the plant starts)
+        if kind == 'clock':
             if self.clock_ns is None and self.ready is not None:
-                self.ready.stop()  # the plant has started (references come before it does)
+                self.ready.stop()  # the plant has started
             self.clock_ns = ns
-        elif entry[0].topic_name.endswith('/' + TOPIC_DIAGNOSTICS):
+        elif kind == 'diagnostics':
             self.diag_raw = data
             self.diag_ns = ns
-        elif self.origin_ns is None and entry[0].topic_name.endswith('/' + TOPIC_REFERENCE):
+        elif kind == 'reference' and self.origin_ns is None:
             self.origin_ns = ns
 
     def progress(self) -> dict:
@@ -144,7 +159,7 @@ class RecorderNode(Node):
         for i in range(len(self.entries)):
             self._channel(i)
         self.writer.close()
-        return {'final': self.writer.counts(), 'first_message': self.first_wall,
+        return {'final': self.writer.counts(), 'first_step': self.first_wall,
                 'last_message': self.last_wall}
 
 
