@@ -480,7 +480,7 @@ def parse_args(argv):
                    help='fail a run that takes longer than S seconds (default 3600)')
     p.add_argument('--in-process', action='store_true',
                    help='run each SIL run with run_sil.py --in-process (every node in one '
-                        'process: about 3x faster, same bags)')
+                        'process: 3-4x faster, same bags)')
     p.add_argument('--retry-failed', action='store_true', help='run failed runs again')
     p.add_argument('--overwrite', action='store_true', help='start the campaign afresh')
     p.add_argument('--dry-run', action='store_true', help='list the runs and stop')
