@@ -62,8 +62,9 @@ def release_domain(domain: int) -> None:
 def isolated_env(base: dict = None) -> dict:
     """Return a copy of base (os.environ) with a domain of its own and host-local discovery.
 
-    Also points Fast DDS at :data:`FASTDDS_PROFILE` (participants re-announce every 0.25 s),
-    unless ``FASTRTPS_DEFAULT_PROFILES_FILE`` is set already.
+    Also points Fast DDS at :data:`FASTDDS_PROFILE` (participants re-announce every 0.25 s,
+    reliable writers heartbeat every 50 ms), unless ``FASTRTPS_DEFAULT_PROFILES_FILE`` is set
+    already.
 
     An explicit ``ROS_DOMAIN_ID`` in base is kept: the user asked for it.
     """

@@ -354,10 +354,13 @@ def software_revision(root: Path) -> str:
 def environment(base: dict = None, isolate: bool = True) -> dict:
     """Return the environment of a run's processes (isolated domain, unbuffered output).
 
-    isolate=False keeps the caller's ROS domain and discovery range (an external vessel).
+    isolate=False keeps the caller's ROS domain and discovery range (an external vessel); the
+    project's Fast DDS profile (ship_sil.isolation.FASTDDS_PROFILE) applies either way, unless
+    the caller has set FASTRTPS_DEFAULT_PROFILES_FILE.
     """
-    from ship_sil.isolation import isolated_env
+    from ship_sil.isolation import FASTDDS_PROFILE, isolated_env
     env = isolated_env(base) if isolate else dict(os.environ if base is None else base)
+    env.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(FASTDDS_PROFILE))
     env['PYTHONUNBUFFERED'] = '1'
     env.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
     return env
