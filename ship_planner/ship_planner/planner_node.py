@@ -37,10 +37,9 @@ from ship_plant.config import from_dict
 from ship_plant.model import ShipParams
 from ship_plant.ros_interface import (clock_of, declare_record, declare_simple,
                                       finish_publishers, period_ns, QOS_DATA, QOS_LATEST,
-                                      read_record,
-                                      ReadyGate, ReadySignal, run_node, stamp_ns, TOPIC_CLOCK,
-                                      TOPIC_ODOM, TOPIC_REFERENCE, wait_for_publishers,
-                                      wait_for_subscribers)
+                                      read_record, ReadyGate, ReadySignal, run_node, stamp_ns,
+                                      TOPIC_CLOCK, TOPIC_ODOM, TOPIC_REFERENCE,
+                                      wait_for_publishers, wait_for_subscribers)
 
 
 class PlannerNode(Node):

@@ -44,6 +44,14 @@ class ReferenceCdr:
     @staticmethod
     def decode(raw: bytes) -> tuple:
         """Return (stamp ns, step, Reference) of a received payload; ValueError if broken."""
-        ns, f = decode_or_deserialize(LAYOUT, raw, ReferenceState, lambda m: (
-            m.step, m.x, m.y, m.yaw, m.u, m.v, m.r, m.du, m.dv, m.dr, m.tau_u, m.tau_r))
-        return ns, f[0], Reference(ns * 1e-9, *f[1:])
+        ns, (step, ref) = decode_or_deserialize(LAYOUT, raw, _of_primitives, ReferenceState,
+                                                _of_msg)
+        return ns, step, ref
+
+
+def _of_primitives(ns: int, f: tuple) -> tuple:
+    return f[0], Reference(ns * 1e-9, *f[1:])  # (step, Reference)
+
+
+def _of_msg(msg: ReferenceState) -> tuple:
+    return msg.step, reference_of(msg)

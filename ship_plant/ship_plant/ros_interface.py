@@ -180,17 +180,18 @@ def command_of(msg: WrenchStamped) -> tuple:
 _ZERO_COVARIANCE = (0.0,) * 36
 
 
-def decode_or_deserialize(layout: cdr.StampedLayout, raw: bytes, msg_type, fields):
-    """Return (stamp ns, primitives) of a received payload of layout (ship_plant.cdr).
+def decode_or_deserialize(layout: cdr.StampedLayout, raw: bytes, of_fields, msg_type, of_msg):
+    """Return (stamp ns, value) of a received payload of layout (ship_plant.cdr).
 
-    A payload that is not plain little-endian CDR goes through rclpy's deserializer, and
-    fields(msg) gives its primitives. ValueError for a payload that cannot be read.
+    value is of_fields(ns, primitives) for plain little-endian CDR, and of_msg(message) for
+    any other representation, through rclpy's deserializer: of_msg is the message-object
+    conversion of the same convention. ValueError for a payload that cannot be read.
     """
     got = layout.decode(raw)
     if got is not None:
-        return got
+        return got[0], of_fields(*got)
     msg = deserialize(raw, msg_type)
-    return from_time(msg.header.stamp), fields(msg)
+    return from_time(msg.header.stamp), of_msg(msg)
 
 
 def deserialize(raw: bytes, msg_type):
@@ -217,15 +218,12 @@ class OdometryCdr:
     @staticmethod
     def decode(raw: bytes) -> typing.Tuple[int, tuple]:
         """Return (stamp ns, (x, y, psi, u, v, r)) of received odometry; ValueError if broken."""
-        ns, f = decode_or_deserialize(cdr.ODOMETRY, raw, Odometry, _odometry_fields)
-        return ns, state_of_fields(f[0:7], f[43:49])
+        return decode_or_deserialize(cdr.ODOMETRY, raw, _state_of_primitives, Odometry,
+                                     state_of)
 
 
-def _odometry_fields(msg: Odometry) -> tuple:
-    p, o, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
-    return ((p.x, p.y, p.z, o.x, o.y, o.z, o.w) + tuple(msg.pose.covariance)
-            + (t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z)
-            + tuple(msg.twist.covariance))
+def _state_of_primitives(ns: int, f: tuple) -> tuple:
+    return state_of_fields(f[0:7], f[43:49])  # pose and twist, past the pose covariance
 
 
 class WrenchCdr:
@@ -241,10 +239,12 @@ class WrenchCdr:
     @staticmethod
     def decode(raw: bytes) -> typing.Tuple[int, tuple]:
         """Return (stamp ns, (tau_u, tau_r)) of a received command; ValueError if broken."""
-        ns, f = decode_or_deserialize(cdr.WRENCH, raw, WrenchStamped, lambda m: (
-            m.wrench.force.x, m.wrench.force.y, m.wrench.force.z,
-            m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z))
-        return ns, (f[0], f[5])
+        return decode_or_deserialize(cdr.WRENCH, raw, _command_of_primitives, WrenchStamped,
+                                     command_of)
+
+
+def _command_of_primitives(ns: int, f: tuple) -> tuple:
+    return f[0], f[5]  # force.x, torque.z
 
 
 def clock_of(raw: bytes) -> int:
