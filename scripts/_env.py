@@ -14,7 +14,7 @@ the script inside it. Two kinds of environment are used:
   when any file of ``ship_interfaces/`` changed. Set-up output goes to ``log/setup.log``.
 
 Both kinds get the same isolation: each process tree picks a ROS domain of its own (see
-``ship_sil.isolation``) and discovery stays on this host unless the user set
+``ship_sil.run.isolation``) and discovery stays on this host unless the user set
 ``ROS_AUTOMATIC_DISCOVERY_RANGE`` or ``ROS_DOMAIN_ID`` explicitly.
 
 Only the standard library is used here: this module runs before any dependency exists.
@@ -42,7 +42,8 @@ MARKER = VENV / 'ship-env.json'
 STAMP = OVERLAY / 'ship-interfaces.stamp'
 INTERFACES = ROOT / 'ship_interfaces'
 # Pure-Python ament packages, used from the source tree (like `colcon build --symlink-install`).
-PYTHON_PACKAGES = ('ship_plant', 'ship_planner', 'ship_controller', 'ship_sil',
+PYTHON_PACKAGES = ('ship_core', 'ship_ros_common', 'ship_plant', 'ship_planner',
+                   'ship_controller', 'ship_sil',
                    'ship_vessel_driver')
 SUPPORTED_PYTHON = ((3, 10), (3, 13))  # the ROS 2 Jazzy wheels exist for CPython 3.10-3.13
 ENV_FLAG = 'SHIP_SIL_ENV'  # set to the kind of environment once a process runs inside one

@@ -35,9 +35,9 @@ def _clean(x):
 
 def main() -> int:
     _env.ensure()
-    from ship_sil.analysis import compare, load_run, metrics
-    from ship_sil.bag import BagError
-    from ship_sil.figures import figures
+    from ship_sil.analysis.metrics import compare, load_run, metrics
+    from ship_sil.bags.mcap_io import BagError
+    from ship_sil.analysis.figures import figures
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument('bag', type=Path)

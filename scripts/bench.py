@@ -5,7 +5,7 @@ Usage: python scripts/bench.py [--quick] [--json FILE] [--profile]
 
 Measures, in one run on this machine:
 
-1. the middleware floor: a bare two-process rclpy ping-pong round trip (ship_sil.pingpong,
+1. the middleware floor: a bare two-process rclpy ping-pong round trip (ship_sil.tools.pingpong,
    same DDS, QoS and executor as the nodes);
 2. the ``paper`` scenario (450 s) in lockstep at 50 Hz and at 100 Hz, one process per node
    and then ``--in-process`` (every node in one process): bring-up, stepping and shut-down
@@ -54,12 +54,12 @@ def cpu_model() -> str:
 
 def floor(count: int) -> dict:
     """Measure the ping-pong round trip; return its statistics in microseconds."""
-    from ship_sil.isolation import isolated_env
+    from ship_sil.run.isolation import isolated_env
     env = isolated_env()
-    echo = subprocess.Popen([sys.executable, '-m', 'ship_sil.pingpong', 'echo',
+    echo = subprocess.Popen([sys.executable, '-m', 'ship_sil.tools.pingpong', 'echo',
                              '--timeout', '300'], env=env)
     try:
-        out = subprocess.run([sys.executable, '-m', 'ship_sil.pingpong', 'ping', '--count',
+        out = subprocess.run([sys.executable, '-m', 'ship_sil.tools.pingpong', 'ping', '--count',
                               str(count)], env=env, capture_output=True, text=True,
                              timeout=300, check=True).stdout
     finally:

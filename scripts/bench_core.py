@@ -23,9 +23,9 @@ from bench import cpu_model  # noqa: E402
 
 def main() -> int:
     _env.ensure()
-    from ship_plant.config import ConfigError
-    from ship_plant.frames import measured_yaw
-    from ship_sil.closed_loop import build
+    from ship_core.config import ConfigError
+    from ship_core.frames import measured_yaw
+    from ship_sil.run.closed_loop import build
     from ship_sil.scenario import load_scenario
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

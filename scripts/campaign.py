@@ -12,5 +12,5 @@ import _env  # noqa: E402
 
 if __name__ == '__main__':
     _env.ensure()
-    from ship_sil.campaign import main  # noqa: E402
+    from ship_sil.campaign.campaign import main  # noqa: E402
     sys.exit(main(sys.argv[1:]))

@@ -14,5 +14,5 @@ import _env  # noqa: E402
 
 if __name__ == '__main__':
     _env.ensure()
-    from ship_sil.player import main  # noqa: E402  (importable only inside the environment)
+    from ship_sil.bags.player import main  # noqa: E402  (importable only inside the environment)
     sys.exit(main())

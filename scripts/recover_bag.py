@@ -19,7 +19,7 @@ import _env  # noqa: E402
 
 def main() -> int:
     _env.ensure()
-    from ship_sil.bag import BagError, recover
+    from ship_sil.bags.mcap_io import BagError, recover
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument('bag', type=Path)
     p.add_argument('--out', type=Path)

@@ -12,5 +12,5 @@ import _env  # noqa: E402
 
 if __name__ == '__main__':
     _env.ensure()
-    from ship_sil.cli import main  # noqa: E402  (importable only inside the environment)
+    from ship_sil.run.cli import main  # noqa: E402  (importable only inside the environment)
     sys.exit(main(sys.argv[1:]))

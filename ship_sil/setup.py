@@ -6,7 +6,7 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
-    package_data={package_name: ['fastdds_profile.xml']},
+    package_data={'ship_sil.run': ['fastdds_profile.xml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -19,10 +19,11 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'recorder = ship_sil.recorder:main',
-            'pingpong = ship_sil.pingpong:main',
-            'smoke_talker = ship_sil.smoke:talker_main',
-            'smoke_listener = ship_sil.smoke:listener_main',
+            'recorder = ship_sil.bags.recorder:main',
+            'vessel_emulator = ship_sil.vessel.emulator:main',
+            'pingpong = ship_sil.tools.pingpong:main',
+            'smoke_talker = ship_sil.tools.smoke:talker_main',
+            'smoke_listener = ship_sil.tools.smoke:listener_main',
         ],
     },
 )

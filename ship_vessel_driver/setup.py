@@ -19,7 +19,6 @@ setup(
     entry_points={
         'console_scripts': [
             'nmea_driver = ship_vessel_driver.nmea_driver_node:main',
-            'vessel_emulator = ship_vessel_driver.emulator:main',
         ],
     },
 )

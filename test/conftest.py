@@ -8,9 +8,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / 'scripts'))  # for `import _env`
-# The tests' own nodes and probes use the Fast DDS profile of the runs (ship_sil.isolation).
+# The tests' own nodes and probes use the Fast DDS profile of the runs (ship_sil.run.isolation).
 os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE',
-                      str(ROOT / 'ship_sil' / 'ship_sil' / 'fastdds_profile.xml'))
+                      str(ROOT / 'ship_sil' / 'ship_sil' / 'run' / 'fastdds_profile.xml'))
 
 
 @pytest.fixture(scope='session')

@@ -8,7 +8,7 @@ import time
 
 from conftest import ROOT
 import pytest
-from ship_sil.campaign import expand, load_spec, run_one, SpecError
+from ship_sil.campaign.campaign import expand, load_spec, run_one, SpecError
 import yaml
 
 SMALL = {

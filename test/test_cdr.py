@@ -1,4 +1,4 @@
-"""The hand-written CDR codecs (ship_plant.cdr) against rclpy's own serialization."""
+"""The hand-written CDR codecs (ship_ros_common.cdr) against rclpy's own serialization."""
 
 import math
 import random
@@ -12,14 +12,15 @@ from rosgraph_msgs.msg import Clock
 from ship_controller.backstepping import BacksteppingController, Gains
 from ship_controller.ros_messages import (diagnostics_fields, diagnostics_msg, DiagnosticsCdr,
                                           watchdog_fields, watchdog_msg)
+from ship_core.limits import ActuatorLimits
+from ship_core.model import ShipParams
 from ship_interfaces.msg import ControllerDiagnostics, ReferenceState
 from ship_planner.planner import Planner
-from ship_planner.ros_messages import reference_msg, reference_of, ReferenceCdr
-from ship_plant import cdr
-from ship_plant.model import ShipParams
-from ship_plant.plant import ActuatorLimits
-from ship_plant.ros_interface import (clock_of, odometry, OdometryCdr, state_of, to_time,
-                                      wrench, WrenchCdr)
+from ship_ros_common import cdr
+from ship_ros_common.conversions import (clock_of, odometry, OdometryCdr, state_of, wrench,
+                                         WrenchCdr)
+from ship_ros_common.reference_messages import reference_msg, reference_of, ReferenceCdr
+from ship_ros_common.stamps import to_time
 from ship_sil.scenario import BUILTIN
 
 

@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 from ship_controller.backstepping import BacksteppingController, Gains
+from ship_core.limits import ActuatorLimits
+from ship_core.model import ShipParams
 from ship_planner.paths import Sinusoid
 from ship_planner.planner import (gamma_rate, initial_gamma, path_kinematics, reference_at,
                                   ReferenceInitial)
-from ship_plant.model import ShipParams
-from ship_plant.plant import ActuatorLimits, Disturbance, make_derivative
+from ship_plant.plant import Disturbance, make_derivative
 
 P = ShipParams()
 PATH = Sinusoid()

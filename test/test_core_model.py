@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-from ship_plant.frames import (measured_yaw, ned_to_enu_pose, quaternion_from_yaw, wrap_angle,
-                               yaw_from_quaternion)
-from ship_plant.model import accelerations, inverse_dynamics, ShipParams
-from ship_plant.plant import (ActuatorLimits, Current, Disturbance, make_derivative, Plant,
-                              ShipState)
+from ship_core.frames import (measured_yaw, ned_to_enu_pose, quaternion_from_yaw, wrap_angle,
+                              yaw_from_quaternion)
+from ship_core.limits import ActuatorLimits
+from ship_core.model import accelerations, inverse_dynamics, ShipParams
+from ship_plant.plant import Current, Disturbance, make_derivative, Plant, ShipState
 
 P = ShipParams()
 RNG = np.random.default_rng(7)

@@ -6,13 +6,13 @@ import math
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from ship_core.config import ConfigError
+from ship_core.frames import wrap_angle
+from ship_core.model import ShipParams
 from ship_planner.paths import Circle, Line, Path, Sinusoid
 from ship_planner.planner import (check_feasible, gamma_rate, initial_gamma, path_kinematics,
                                   Planner, PlannerError, reference_at, ReferenceInitial,
                                   SwitchedPlanner)
-from ship_plant.config import ConfigError
-from ship_plant.frames import wrap_angle
-from ship_plant.model import ShipParams
 from ship_plant.plant import Disturbance, make_derivative
 
 P = ShipParams()

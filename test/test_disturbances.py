@@ -4,12 +4,14 @@ import math
 
 import numpy as np
 import pytest
+from ship_core.limits import ActuatorLimits
+from ship_core.model import ShipParams
 from ship_plant.environment import (Environment, GaussMarkovProcess, OdometryNoise,
                                     OdometrySensor)
-from ship_plant.model import ModelMismatch, ShipParams
-from ship_plant.plant import (ActuatorLimits, Current, Disturbance, GaussMarkov,
-                              make_derivative, Plant, ShipState, WaveDrift, Wind)
-from ship_sil.closed_loop import simulate
+from ship_plant.mismatch import ModelMismatch
+from ship_plant.plant import (Current, Disturbance, GaussMarkov, make_derivative, Plant, ShipState,
+                              WaveDrift, Wind)
+from ship_sil.run.closed_loop import simulate
 from ship_sil.scenario import BUILTIN, scenario_from_dict
 from sil_helpers import read_mcap, run_sil
 import yaml
@@ -180,7 +182,7 @@ def test_a_steady_current_gives_the_standing_error_the_offline_loop_predicts(tmp
     path = tmp_path / 'current.yaml'
     path.write_text(yaml.safe_dump(current))
     run_sil('--scenario', path, '--out', tmp_path / 'bag')
-    from ship_sil.analysis import load_run
+    from ship_sil.analysis.metrics import load_run
     run = load_run(tmp_path / 'bag')
     offline = simulate(scenario_from_dict(current))
     calm = simulate(BUILTIN['paper'].with_(duration=60.0))

@@ -5,7 +5,8 @@ import sys
 
 from conftest import ROOT
 
-SOURCES = ['scripts', 'test', 'ship_plant', 'ship_planner', 'ship_controller', 'ship_sil',
+SOURCES = ['scripts', 'test', 'ship_core', 'ship_ros_common', 'ship_plant', 'ship_planner',
+           'ship_controller', 'ship_sil',
            'ship_vessel_driver']
 
 

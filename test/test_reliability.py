@@ -134,8 +134,8 @@ def test_recorder_killed_loses_at_most_one_second(tmp_path):
     from nav_msgs.msg import Odometry
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
-    from ship_plant.ros_interface import QOS_DATA
-    from ship_sil.isolation import claim_domain, release_domain
+    from ship_ros_common.topics import QOS_DATA
+    from ship_sil.run.isolation import claim_domain, release_domain
     domain = claim_domain()
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain)
@@ -172,7 +172,7 @@ def test_recorder_killed_loses_at_most_one_second(tmp_path):
 
 
 def _node(module, params, domain, tmp_path):
-    from ship_sil.launch import write_params_file
+    from ship_sil.run.launch import write_params_file
     pfile = tmp_path / f'{module}.yaml'
     write_params_file(pfile, params)
     log = open(tmp_path / f'{module}.log', 'w')
@@ -208,10 +208,11 @@ def test_controller_refuses_garbage_and_never_publishes_it(tmp_path):
     from nav_msgs.msg import Odometry
     from ship_interfaces.msg import ReferenceState
     from ship_planner.planner import Planner
-    from ship_planner.ros_messages import reference_msg
-    from ship_plant.ros_interface import odometry, QOS_DATA
-    from ship_sil.isolation import claim_domain, release_domain
-    from ship_sil.launch import node_parameters
+    from ship_ros_common.reference_messages import reference_msg
+    from ship_ros_common.conversions import odometry
+    from ship_ros_common.topics import QOS_DATA
+    from ship_sil.run.isolation import claim_domain, release_domain
+    from ship_sil.run.launch import node_parameters
     from ship_sil.scenario import BUILTIN
     sc = BUILTIN['paper']
     params = node_parameters(sc, False, 'lockstep')['controller']
@@ -261,11 +262,13 @@ def test_plant_never_integrates_garbage_and_enforces_limits(tmp_path):
     import rclpy
     from geometry_msgs.msg import WrenchStamped
     from nav_msgs.msg import Odometry
-    from ship_plant.plant import ActuatorLimits, Plant
+    from ship_core.limits import ActuatorLimits
+    from ship_plant.plant import Plant
     from rclpy.serialization import serialize_message
-    from ship_plant.ros_interface import QOS_DATA, QOS_READY, state_of, wrench
-    from ship_sil.isolation import claim_domain, release_domain
-    from ship_sil.launch import node_parameters
+    from ship_ros_common.conversions import state_of, wrench
+    from ship_ros_common.topics import QOS_DATA, QOS_READY
+    from ship_sil.run.isolation import claim_domain, release_domain
+    from ship_sil.run.launch import node_parameters
     from ship_sil.scenario import BUILTIN
     from std_msgs.msg import String
     sc = BUILTIN['paper'].with_(limits=ActuatorLimits(tau_u_max=50.0, tau_r_max=5.0),
@@ -380,9 +383,9 @@ def test_plant_waits_for_every_reader_node_before_sample_zero(tmp_path):
     from geometry_msgs.msg import WrenchStamped
     from nav_msgs.msg import Odometry
     from rosgraph_msgs.msg import Clock
-    from ship_plant.ros_interface import QOS_DATA, QOS_READY
-    from ship_sil.isolation import claim_domain, release_domain
-    from ship_sil.launch import node_parameters
+    from ship_ros_common.topics import QOS_DATA, QOS_READY
+    from ship_sil.run.isolation import claim_domain, release_domain
+    from ship_sil.run.launch import node_parameters
     from ship_sil.scenario import BUILTIN
     from std_msgs.msg import String
     params = node_parameters(BUILTIN['paper'].with_(duration=10.0), False, 'lockstep')['plant']
@@ -415,8 +418,8 @@ def test_plant_waits_for_every_reader_node_before_sample_zero(tmp_path):
 
 
 def test_plant_names_the_reader_that_never_became_ready(tmp_path):
-    from ship_sil.isolation import claim_domain, release_domain
-    from ship_sil.launch import node_parameters
+    from ship_sil.run.isolation import claim_domain, release_domain
+    from ship_sil.run.launch import node_parameters
     from ship_sil.scenario import BUILTIN
     params = node_parameters(BUILTIN['paper'].with_(duration=10.0), False, 'lockstep')['plant']
     params.update(odom_subscribers=0, clock_subscribers=0, command_publishers=0,

@@ -94,8 +94,8 @@ def test_play_bag_republishes_in_order_with_clock_at_rate(short_bag):
     from rclpy.node import Node
     from nav_msgs.msg import Odometry
     from rosgraph_msgs.msg import Clock
-    from ship_plant.ros_interface import QOS_DATA
-    from ship_sil.isolation import claim_domain, release_domain
+    from ship_ros_common.topics import QOS_DATA
+    from ship_sil.run.isolation import claim_domain, release_domain
     domain = claim_domain()
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain)
@@ -185,7 +185,7 @@ def test_truncated_bag_is_recovered_and_analysed(short_bag, tmp_path):
 
 
 def test_recover_survives_a_cut_anywhere(short_bag, tmp_path):
-    from ship_sil.bag import BagError, recover
+    from ship_sil.bags.mcap_io import BagError, recover
     data = next(short_bag.glob('*.mcap')).read_bytes()
     recovered = []
     for i, cut in enumerate(range(8, len(data), max(1, len(data) // 97))):
@@ -210,7 +210,7 @@ def test_unreadable_inputs_give_one_clear_error(short_bag, tmp_path):
     assert proc.returncode == 2 and 'not a bag directory' in proc.stderr
     from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
-    from ship_sil.bag import BagWriter
+    from ship_sil.bags.mcap_io import BagWriter
     w = BagWriter(tmp_path / 'clock_only', {})
     cid = w.add_topic('/clock', 'rosgraph_msgs/msg/Clock', [])
     for k in range(10):

@@ -6,7 +6,7 @@ import sys
 
 from conftest import ROOT
 import pytest
-from ship_sil.isolation import claim_domain, isolated_env, release_domain
+from ship_sil.run.isolation import claim_domain, isolated_env, release_domain
 
 pytestmark = pytest.mark.ros
 
@@ -21,7 +21,7 @@ def test_run_sil_smoke_crosses_dds():
 def test_domains_are_exclusive_across_processes():
     mine = claim_domain()
     try:
-        code = ('import sys; from ship_sil.isolation import claim_domain; '
+        code = ('import sys; from ship_sil.run.isolation import claim_domain; '
                 f'print(claim_domain(start={mine - 1}))')
         out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                              timeout=60, check=True).stdout

@@ -1,7 +1,7 @@
 """Scenario configuration: built-ins, YAML loading and one clear error per bad value."""
 
 import pytest
-from ship_plant.config import ConfigError
+from ship_core.config import ConfigError
 from ship_sil.scenario import BUILTIN, load_scenario, Scenario, scenario_from_dict
 
 
@@ -92,7 +92,7 @@ def test_direct_construction_is_validated_too():
 
 
 def test_run_reports_take_only_topic_counts_from_the_logs(tmp_path):
-    from ship_sil.launch import SilRun
+    from ship_sil.run.launch import SilRun
     sil = SilRun({'planner': {}}, {}, '/ship', tmp_path)
     (tmp_path / 'planner.log').write_text(
         '[INFO] [1.0] [ship.planner]: published /ship/reference=500\n'

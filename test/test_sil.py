@@ -6,7 +6,7 @@ import re
 from conftest import ROOT
 import numpy as np
 import pytest
-from ship_sil.closed_loop import settling_time, simulate
+from ship_sil.run.closed_loop import settling_time, simulate
 from ship_sil.scenario import BUILTIN
 from sil_helpers import published_counts, read_mcap, run_sil
 import yaml
@@ -110,7 +110,7 @@ def test_the_full_paper_run_repeats_bit_for_bit(paper_bag, paper_msgs, tmp_path)
 
 
 def test_in_process_run_gives_the_payloads_of_the_process_per_node_run(paper_msgs, tmp_path):
-    # The same nodes in one process and one executor (ship_sil.inprocess): every message of
+    # The same nodes in one process and one executor (ship_sil.run.inprocess): every message of
     # the full paper run is byte for byte the one the four processes published, but for the
     # CDR's trailing padding. Between processes Fast DDS pads a payload to 4 bytes with
     # zeros (ControllerDiagnostics: 110 bytes of data, 112 recorded); within a process the

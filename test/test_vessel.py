@@ -39,7 +39,7 @@ def free_udp_ports(n):
 @pytest.fixture
 def vessel_env():
     """Return an environment in a ROS domain of this test's own, host-local discovery."""
-    from ship_sil.isolation import claim_domain, release_domain
+    from ship_sil.run.isolation import claim_domain, release_domain
     domain = claim_domain()
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONUNBUFFERED='1')
@@ -78,8 +78,8 @@ def stamp_ns(msg):
 
 
 def test_external_vessel_tracks_the_path_like_the_simulation(vessel_env, tmp_path):
-    from ship_sil.analysis import load_run, metrics
-    from ship_sil.closed_loop import settling_time, simulate
+    from ship_sil.analysis.metrics import load_run, metrics
+    from ship_sil.run.closed_loop import settling_time, simulate
     from ship_sil.scenario import BUILTIN
     ports = free_udp_ports(2)
     emu = start_emulator(vessel_env, ports, tmp_path)

@@ -7,7 +7,7 @@ import time
 import pytest
 from ship_plant.plant import ShipState
 from ship_sil.scenario import BUILTIN
-from ship_vessel_driver.emulator import Sensors, VesselEmulator
+from ship_sil.vessel.emulator import Sensors, VesselEmulator
 from ship_vessel_driver.estimator import NavigationEstimator
 from ship_vessel_driver.nmea import (Command, command_sentence, DEFAULT_DATUM, Fix, gga, hdt,
                                      heading_of, LocalFrame, parse, rate_of_turn, rmc, rot,

@@ -50,10 +50,10 @@ from dataclasses import dataclass
 import math
 from typing import NamedTuple
 
-from ship_plant.config import param, validate
-from ship_plant.frames import wrap_angle
-from ship_plant.model import ShipParams
-from ship_plant.plant import ActuatorLimits
+from ship_core.config import param, validate
+from ship_core.frames import wrap_angle
+from ship_core.limits import ActuatorLimits
+from ship_core.model import ShipParams
 
 DERIVATIVES = ('exact', 'printed')
 

@@ -35,18 +35,22 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from ship_controller.backstepping import BacksteppingController, Gains
 from ship_controller.ros_messages import diagnostics_fields, DiagnosticsCdr, watchdog_fields
+from ship_core.config import from_dict
+from ship_core.limits import ActuatorLimits
+from ship_core.limits import plausible_command, plausible_state
+from ship_core.model import ShipParams
+from ship_core.reference import plausible_reference
 from ship_interfaces.msg import ControllerDiagnostics, ReferenceState
-from ship_planner.ros_messages import ReferenceCdr
-from ship_plant.config import from_dict
-from ship_plant.model import ShipParams
-from ship_plant.plant import ActuatorLimits
-from ship_plant.ros_interface import (declare_record, declare_simple, finish_publishers,
-                                      OdometryCdr, period_ns, plausible_command,
-                                      plausible_reference, plausible_state, QOS_DATA,
-                                      read_record, ReadySignal, run_node, Timing,
-                                      TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_ODOM,
-                                      TOPIC_REFERENCE, wait_for_publishers,
-                                      wait_for_subscribers, WrenchCdr)
+from ship_ros_common.conversions import OdometryCdr, WrenchCdr
+from ship_ros_common.parameters import declare_record, declare_simple, read_record
+from ship_ros_common.reference_messages import ReferenceCdr
+from ship_ros_common.runner import run_node
+from ship_ros_common.stamps import period_ns
+from ship_ros_common.startup import (finish_publishers, ReadySignal, wait_for_publishers,
+                                     wait_for_subscribers)
+from ship_ros_common.timing import Timing
+from ship_ros_common.topics import (QOS_DATA, TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_ODOM,
+                                    TOPIC_REFERENCE)
 
 RECORDS = (('model', ShipParams()), ('gains', Gains()), ('limits', ActuatorLimits()))
 
@@ -86,7 +90,7 @@ class ControllerNode(Node):
                                               QOS_DATA)
         self.sub_ref = None
         # Odometry and references in, commands and diagnostics out, as serialized CDR
-        # (ship_plant.cdr): the bytes rclpy would make, without its message objects.
+        # (ship_ros_common.cdr): the bytes rclpy would make, without its message objects.
         self.sub_odom = self.create_subscription(Odometry, TOPIC_ODOM, self.on_odom, QOS_DATA,
                                                  raw=True)
         self.ready = None

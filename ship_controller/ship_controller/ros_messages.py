@@ -1,15 +1,15 @@
 """Conversion of the controller's Diagnostics to ship_interfaces/ControllerDiagnostics.
 
 As message objects (diagnostics_msg, watchdog_msg) and as serialized CDR (DiagnosticsCdr,
-what the controller publishes; ship_plant.cdr). Both take their fields from
+what the controller publishes; ship_ros_common.cdr). Both take their fields from
 diagnostics_fields and watchdog_fields.
 """
 
 from ship_controller.backstepping import Command
+from ship_core.frames import WORLD_FRAME
 from ship_interfaces.msg import ControllerDiagnostics
-from ship_plant import cdr
-from ship_plant.frames import WORLD_FRAME
-from ship_plant.ros_interface import to_time
+from ship_ros_common import cdr
+from ship_ros_common.stamps import to_time
 
 #: ControllerDiagnostics after its header: uint64 step, 9 float64 (x_e ... tau_r), bool
 #: saturated, uint8 status.

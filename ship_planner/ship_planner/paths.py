@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import math
 from typing import ClassVar
 
-from ship_plant.config import ConfigError, from_dict, param, to_dict, validate
+from ship_core.config import ConfigError, from_dict, param, to_dict, validate
 
 
 class Path:

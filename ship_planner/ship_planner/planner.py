@@ -41,7 +41,7 @@ test/test_core_planner.py. The switched form divides by sqrt(v_p^2 - u_r^2) in r
 Lipschitz there, so it breaks down at every v_r = 0 crossing, where it must switch; the
 regular form needs no switching.
 
-Feedforward, eq. (20) corrected (see :func:`ship_plant.model.inverse_dynamics`):
+Feedforward, eq. (20) corrected (see :func:`ship_core.model.inverse_dynamics`):
 u_r' = v_p' cos(gamma) - v_p sin(gamma) gamma', v_r' = v_p' sin(gamma) + v_p cos(gamma) gamma',
 r_r' = beta'' - gamma'' with gamma'' the exact derivative of the gamma' expression; the third
 path derivatives enter through v_p'' and beta''.
@@ -59,9 +59,10 @@ from dataclasses import dataclass
 import math
 from typing import NamedTuple
 
-from ship_plant.config import ConfigError, param, validate
-from ship_plant.frames import wrap_angle
-from ship_plant.model import inverse_dynamics, ShipParams
+from ship_core.config import ConfigError, param, validate
+from ship_core.frames import wrap_angle
+from ship_core.model import inverse_dynamics, ShipParams
+from ship_core.reference import Reference
 
 #: Below this path speed [m/s] the course beta is undefined and the internal dynamics singular.
 MIN_PATH_SPEED = 1e-3
@@ -112,23 +113,6 @@ def path_kinematics(path, t: float) -> PathKinematics:
     beta_d = cross / v2
     beta_dd = (xd * yddd - yd * xddd) / v2 - 2.0 * cross * dot / (v2 * v2)
     return PathKinematics(x, y, vp, vp_d, vp_dd, math.atan2(yd, xd), beta_d, beta_dd, cross)
-
-
-class Reference(NamedTuple):
-    """One reference sample: what the planner publishes (ship_interfaces/ReferenceState)."""
-
-    t: float
-    x: float
-    y: float
-    psi: float  # wrapped to (-pi, pi]
-    u: float
-    v: float
-    r: float
-    du: float
-    dv: float
-    dr: float
-    tau_u: float
-    tau_r: float
 
 
 def gamma_rate(p: ShipParams, k: PathKinematics, gamma: float) -> float:

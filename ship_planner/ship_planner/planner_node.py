@@ -29,17 +29,19 @@ import sys
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from ship_core.config import from_dict
+from ship_core.model import ShipParams
 from ship_interfaces.msg import ReferenceState
 from ship_planner.paths import path_from_dict, PATHS, Sinusoid
 from ship_planner.planner import Planner, ReferenceInitial
-from ship_planner.ros_messages import ReferenceCdr
-from ship_plant.config import from_dict
-from ship_plant.model import ShipParams
-from ship_plant.ros_interface import (clock_of, declare_record, declare_simple,
-                                      finish_publishers, period_ns, QOS_DATA, QOS_LATEST,
-                                      read_record, ReadyGate, ReadySignal, run_node, stamp_ns,
-                                      TOPIC_CLOCK, TOPIC_ODOM, TOPIC_REFERENCE,
-                                      wait_for_publishers, wait_for_subscribers)
+from ship_ros_common.conversions import clock_of
+from ship_ros_common.parameters import declare_record, declare_simple, read_record
+from ship_ros_common.reference_messages import ReferenceCdr
+from ship_ros_common.runner import run_node
+from ship_ros_common.stamps import period_ns, stamp_ns
+from ship_ros_common.startup import (finish_publishers, ReadyGate, ReadySignal,
+                                     wait_for_publishers, wait_for_subscribers)
+from ship_ros_common.topics import QOS_DATA, QOS_LATEST, TOPIC_CLOCK, TOPIC_ODOM, TOPIC_REFERENCE
 
 
 class PlannerNode(Node):
@@ -83,7 +85,7 @@ class PlannerNode(Node):
             self.ready = ReadySignal(self)
             self.readers = ReadyGate.declare(self, 'the first window')
         self.t0_ns = 0  # stamp of sample 0
-        self.ref_cdr = ReferenceCdr()  # published as serialized CDR (ship_plant.cdr)
+        self.ref_cdr = ReferenceCdr()  # published as serialized CDR (ship_ros_common.cdr)
         self.done = False
         self.exit_code = 0
 

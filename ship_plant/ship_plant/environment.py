@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from ship_plant.config import param, validate
+from ship_core.config import param, validate
 
 #: Stream numbers spawned from the seed (fixed, so that a stream never shifts).
 STREAM_CURRENT_X, STREAM_CURRENT_Y, STREAM_GUST, STREAM_DRIFT, STREAM_ODOMETRY = range(5)

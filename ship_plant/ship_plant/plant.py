@@ -39,8 +39,9 @@ from collections import deque
 from dataclasses import dataclass
 import math
 
-from ship_plant.config import param, validate
-from ship_plant.model import accelerations, kinematics, ShipParams
+from ship_core.config import param, validate
+from ship_core.limits import ActuatorLimits
+from ship_core.model import accelerations, kinematics, ShipParams
 
 
 @dataclass(frozen=True)
@@ -143,39 +144,6 @@ class Disturbance:
 
     def __post_init__(self):
         validate(self)
-
-
-@dataclass(frozen=True)
-class ActuatorLimits:
-    """The actuators: symmetric limits (infinity, the default: none), rate limits, delay.
-
-    The controller knows only the limits (it reports saturation); rate limits and the delay
-    act in the plant alone.
-    """
-
-    tau_u_max: float = param(math.inf, 'largest surge force magnitude (.inf: unlimited)', 'N',
-                             gt=0.0, allow_inf=True)
-    tau_r_max: float = param(math.inf, 'largest yaw moment magnitude (.inf: unlimited)', 'N m',
-                             gt=0.0, allow_inf=True)
-    tau_u_rate_max: float = param(math.inf, 'fastest change of the surge force (.inf: '
-                                  'unlimited)', 'N/s', gt=0.0, allow_inf=True)
-    tau_r_rate_max: float = param(math.inf, 'fastest change of the yaw moment (.inf: '
-                                  'unlimited)', 'N m/s', gt=0.0, allow_inf=True)
-    delay: float = param(0.0, 'command delay, a whole number of control periods', 's',
-                         ge=0.0, le=10.0)
-
-    def __post_init__(self):
-        validate(self)
-
-    def clip(self, tau_u: float, tau_r: float) -> tuple:
-        """Return (tau_u, tau_r, saturated) with each input clipped to its limit."""
-        su = abs(tau_u) > self.tau_u_max
-        sr = abs(tau_r) > self.tau_r_max
-        if su:
-            tau_u = math.copysign(self.tau_u_max, tau_u)
-        if sr:
-            tau_r = math.copysign(self.tau_r_max, tau_r)
-        return tau_u, tau_r, su or sr
 
 
 def make_derivative(params: ShipParams, disturbance: Disturbance):

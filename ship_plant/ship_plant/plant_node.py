@@ -31,17 +31,21 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from ship_plant.cdr import encode_clock
-from ship_plant.config import from_dict
+from ship_core.config import from_dict
+from ship_core.limits import ActuatorLimits
+from ship_core.limits import MAX_EFFORT, plausible_command
+from ship_core.model import ShipParams
 from ship_plant.environment import OdometryNoise, OdometrySensor
-from ship_plant.model import ShipParams
-from ship_plant.plant import ActuatorLimits, Disturbance, Plant, ShipState
-from ship_plant.ros_interface import (declare_record, declare_simple, finish_publishers,
-                                      MAX_EFFORT, OdometryCdr, period_ns, plausible_command,
-                                      QOS_DATA, read_record, ReadyGate, run_node, stamp_ns,
-                                      Timing, TOPIC_CLOCK, TOPIC_COMMAND, TOPIC_ODOM,
-                                      TOPIC_TRUTH, wait_for_publishers, wait_for_subscribers,
-                                      WrenchCdr)
+from ship_plant.plant import Disturbance, Plant, ShipState
+from ship_ros_common.cdr import encode_clock
+from ship_ros_common.conversions import OdometryCdr, WrenchCdr
+from ship_ros_common.parameters import declare_record, declare_simple, read_record
+from ship_ros_common.runner import run_node
+from ship_ros_common.stamps import period_ns, stamp_ns
+from ship_ros_common.startup import (finish_publishers, ReadyGate, wait_for_publishers,
+                                     wait_for_subscribers)
+from ship_ros_common.timing import Timing
+from ship_ros_common.topics import QOS_DATA, TOPIC_CLOCK, TOPIC_COMMAND, TOPIC_ODOM, TOPIC_TRUTH
 
 RECORDS = (('model', ShipParams()), ('initial_state', ShipState()),
            ('disturbance', Disturbance()), ('limits', ActuatorLimits()),
@@ -95,7 +99,7 @@ class PlantNode(Node):
             self.pub_truth = self.create_publisher(Odometry, TOPIC_TRUTH, QOS_DATA)
         self.held = (0.0, 0.0)  # the last command: what the actuators keep on a lost sample
         self.pub_clock = self.create_publisher(Clock, TOPIC_CLOCK, QOS_DATA)
-        # Odometry and /clock out, commands in, as serialized CDR (ship_plant.cdr): the bytes
+        # Odometry and /clock out, commands in, as serialized CDR (ship_ros_common.cdr): the bytes
         # rclpy would make, without its message objects.
         self.sub_cmd = self.create_subscription(WrenchStamped, TOPIC_COMMAND, self.on_command,
                                                 QOS_DATA, raw=True)

@@ -17,12 +17,14 @@ from dataclasses import dataclass, replace
 from pathlib import Path as FilePath
 
 from ship_controller.backstepping import Gains
+from ship_core.config import ConfigError, from_dict, param, to_dict, validate
+from ship_core.limits import ActuatorLimits
+from ship_core.model import ShipParams
 from ship_planner.paths import Path, path_from_dict, Sinusoid
 from ship_planner.planner import check_feasible, initial_gamma, ReferenceInitial
-from ship_plant.config import ConfigError, from_dict, param, to_dict, validate
 from ship_plant.environment import OdometryNoise
-from ship_plant.model import ModelMismatch, ShipParams
-from ship_plant.plant import ActuatorLimits, Disturbance, ShipState
+from ship_plant.mismatch import ModelMismatch
+from ship_plant.plant import Disturbance, ShipState
 
 
 @dataclass(frozen=True)

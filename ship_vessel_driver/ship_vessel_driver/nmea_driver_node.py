@@ -32,10 +32,14 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from ship_plant.config import ConfigError
-from ship_plant.ros_interface import (command_of, declare_simple, NS_PER_S, odometry,
-                                      plausible_command, QOS_DATA, QOS_LATEST, run_node,
-                                      TOPIC_COMMAND, TOPIC_NMEA_STATUS, TOPIC_ODOM)
+from ship_core.config import ConfigError
+from ship_core.limits import plausible_command
+from ship_ros_common.conversions import command_of, odometry
+from ship_ros_common.parameters import declare_simple
+from ship_ros_common.runner import run_node
+from ship_ros_common.stamps import NS_PER_S
+from ship_ros_common.topics import (QOS_DATA, QOS_LATEST, TOPIC_COMMAND, TOPIC_NMEA_STATUS,
+                                    TOPIC_ODOM)
 
 from ship_vessel_driver.estimator import NavigationEstimator
 from ship_vessel_driver.nmea import Command, command_sentence, DEFAULT_DATUM, LocalFrame

@@ -49,7 +49,7 @@ def _interfaces_msg_dir() -> Path:
         from ament_index_python.packages import get_package_share_directory
         return Path(get_package_share_directory('ship_interfaces')) / 'msg'
     except (ImportError, LookupError, ValueError):
-        return Path(__file__).resolve().parents[2] / 'ship_interfaces' / 'msg'
+        return Path(__file__).resolve().parents[3] / 'ship_interfaces' / 'msg'
 
 
 def qos_dicts(profiles) -> list:

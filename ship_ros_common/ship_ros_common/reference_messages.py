@@ -1,14 +1,15 @@
 """Conversions between the planner's Reference and ship_interfaces/ReferenceState.
 
 As message objects (reference_msg, reference_of) and as serialized CDR (ReferenceCdr, what
-the planner publishes and the controller takes; ship_plant.cdr).
+the planner publishes and the controller takes; ship_ros_common.cdr).
 """
 
+from ship_core.frames import WORLD_FRAME
+from ship_core.reference import Reference
 from ship_interfaces.msg import ReferenceState
-from ship_planner.planner import Reference
-from ship_plant import cdr
-from ship_plant.frames import WORLD_FRAME
-from ship_plant.ros_interface import decode_or_deserialize, from_time, to_time
+from ship_ros_common import cdr
+from ship_ros_common.conversions import decode_or_deserialize
+from ship_ros_common.stamps import from_time, to_time
 
 #: ReferenceState after its header: uint64 step, then the 11 float64 of Reference after t.
 LAYOUT = cdr.StampedLayout('ReferenceState', 'Q' + 'd' * 11)

@@ -1,7 +1,7 @@
 """The middleware floor: a bare two-process rclpy ping-pong of a small message.
 
-``python -m ship_sil.pingpong echo`` answers every ``ping`` with a ``pong``;
-``python -m ship_sil.pingpong ping --count N`` sends N pings one at a time and prints the
+``python -m ship_sil.tools.pingpong echo`` answers every ``ping`` with a ``pong``;
+``python -m ship_sil.tools.pingpong ping --count N`` sends N pings one at a time and prints the
 round-trip times as JSON. Same DDS, QoS (RELIABLE, KEEP_ALL) and executor as the SIL's nodes,
 but no work: one lockstep step of the SIL needs at least one such round trip (odometry out,
 command back), so this is the floor its per-step cost is compared with.
@@ -15,7 +15,8 @@ import time
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from ship_plant.ros_interface import make_executor, QOS_DATA
+from ship_ros_common.runner import make_executor
+from ship_ros_common.topics import QOS_DATA
 from std_msgs.msg import Float64
 
 

@@ -85,12 +85,13 @@ def listener_main(argv=None) -> int:
 
 def run_smoke(count: int = 200, timeout: float = 30.0) -> int:
     """Start a talker and a listener process and check that every message crosses DDS."""
-    from ship_sil.isolation import isolated_env
+    from ship_sil.run.isolation import isolated_env
     import ship_interfaces
     env = isolated_env()
     t0 = time.monotonic()
     common = ['--count', str(count), '--timeout', str(timeout)]
-    procs = [subprocess.Popen([sys.executable, '-m', 'ship_sil.smoke', role, *common], env=env)
+    procs = [subprocess.Popen([sys.executable, '-m', 'ship_sil.tools.smoke', role, *common],
+                              env=env)
              for role in ('listener', 'talker')]
     try:
         codes = [p.wait(timeout + 10) for p in procs]
@@ -113,5 +114,5 @@ if __name__ == '__main__':
     role = sys.argv.pop(1) if len(sys.argv) > 1 else ''
     mains = {'talker': talker_main, 'listener': listener_main}
     if role not in mains:
-        sys.exit('usage: python -m ship_sil.smoke talker|listener [--count N] [--timeout S]')
+        sys.exit('usage: python -m ship_sil.tools.smoke talker|listener [--count N] [--timeout S]')
     sys.exit(mains[role]())

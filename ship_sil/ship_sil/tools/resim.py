@@ -24,13 +24,15 @@ import rclpy
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
+from ship_core.config import ConfigError
 from ship_interfaces.msg import ControllerDiagnostics, ReferenceState
-from ship_plant.config import ConfigError
-from ship_plant.ros_interface import (make_executor, QOS_DATA, ReadyGate, TOPIC_COMMAND,
-                                      TOPIC_DIAGNOSTICS, TOPIC_ODOM, TOPIC_REFERENCE)
-from ship_sil.analysis import find_topic
-from ship_sil.bag import bag_metadata, BagError
-from ship_sil.launch import environment, node_parameters, write_params_file
+from ship_ros_common.runner import make_executor
+from ship_ros_common.startup import ReadyGate
+from ship_ros_common.topics import (QOS_DATA, TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_ODOM,
+                                    TOPIC_REFERENCE)
+from ship_sil.analysis.metrics import find_topic
+from ship_sil.bags.mcap_io import bag_metadata, BagError
+from ship_sil.run.launch import environment, node_parameters, write_params_file
 from ship_sil.scenario import scenario_from_dict, set_field
 import yaml
 

@@ -14,7 +14,7 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ship_sil.figures import DPI, SIZE  # noqa: E402
+from ship_sil.analysis.figures import DPI, SIZE  # noqa: E402
 
 
 def _bins(values):

@@ -15,10 +15,10 @@ import sys
 import tempfile
 import time
 
-from ship_plant.config import ConfigError
+from ship_core.config import ConfigError
 import yaml
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 LOG_LEVELS = ('debug', 'info', 'warn', 'error', 'fatal')
 
 
@@ -109,7 +109,7 @@ def resolve(args):
 
 
 def mode_of(args) -> str:
-    """Return the run's time base: lockstep, realtime or external (see ship_sil.launch)."""
+    """Return the run's time base: lockstep, realtime or external (see ship_sil.run.launch)."""
     if args.plant != 'sim':
         return 'external'
     return 'realtime' if args.realtime else 'lockstep'
@@ -162,8 +162,8 @@ def _progress_line(progress: dict, duration: float, wall: float) -> str:
 
 def run(args) -> int:
     """Run one scenario; return the exit code."""
-    from ship_sil.launch import environment, node_parameters, RunFailed, SilRun
-    from ship_sil.launch import software_revision
+    from ship_sil.run.launch import environment, node_parameters, RunFailed, SilRun
+    from ship_sil.run.launch import software_revision
 
     def on_term(signum, frame):
         raise Terminated
@@ -201,10 +201,12 @@ def run(args) -> int:
     # A simulated run gets a ROS domain of its own; an external vessel is found in the
     # caller's domain, and a driver started as the plant in the run's own.
     env = environment(isolate=args.plant != 'external')
-    env['SHIP_SIL_EXECUTOR'] = args.executor
+    profile_dir = ''
     if args.profile:
         args.profile.mkdir(parents=True, exist_ok=True)
-        env['SHIP_SIL_PROFILE'] = str(args.profile.resolve())
+        profile_dir = str(args.profile.resolve())
+    for node_params in params.values():  # how each node is spun (ship_ros_common.runner)
+        node_params.update(executor=args.executor, profile_dir=profile_dir)
     run_name = bag.name if bag else f'norecord_{os.getpid()}'
     log_dir = args.log_dir.resolve() if args.log_dir else ROOT / 'log' / 'runs' / run_name
     sil = SilRun(params, env, args.namespace, log_dir, args.log_level,
@@ -274,8 +276,8 @@ def run(args) -> int:
 
 def wait_for_vessel(namespace: str, timeout: float) -> bool:
     """--plant external: wait until a driver publishes odometry; say so in one line if none."""
-    from ship_sil.launch import wait_for_publisher
-    from ship_plant.ros_interface import TOPIC_ODOM
+    from ship_sil.run.launch import wait_for_publisher
+    from ship_ros_common.topics import TOPIC_ODOM
     topic = f'{namespace.rstrip("/")}/{TOPIC_ODOM}'
     domain = os.environ.get('ROS_DOMAIN_ID') or '0 (default)'
     print(f'run_sil: waiting up to {timeout:g} s for a vessel driver publishing {topic} in ROS '
@@ -290,7 +292,7 @@ def wait_for_vessel(namespace: str, timeout: float) -> bool:
 
 def finish_bag(bag: Path, sil, code: int) -> None:
     """Leave a valid bag, or none: recover a bag whose recorder died, drop an empty one."""
-    from ship_sil.bag import BagError, recover
+    from ship_sil.bags.mcap_io import BagError, recover
     if (bag / 'metadata.yaml').exists():
         if code:
             print(f'run_sil: the bag holds everything recorded until the stop: {bag}',
@@ -336,7 +338,7 @@ def summary(scenario, bag, counts, phases, reports, mode='lockstep') -> None:
               f'max {t["max_us"]:.0f} us over {t["n"]} samples')
     if bag is None:
         return
-    from ship_sil.analysis import tracking_summary
+    from ship_sil.analysis.metrics import tracking_summary
     print(f'  bag: {bag}')
     published = reports['published']
     for topic, n in sorted((counts or {}).items()):
@@ -354,6 +356,6 @@ def main(argv) -> int:
     """Parse the arguments and run."""
     args = parse_args(argv)
     if args.smoke:
-        from ship_sil.smoke import run_smoke
+        from ship_sil.tools.smoke import run_smoke
         return run_smoke()
     return run(args)

@@ -5,7 +5,7 @@ where scenario fields are mapped to nodes); :class:`SilRun` starts the processes
 isolated ROS domain, follows the recorder's progress, and shuts everything down in order:
 the loop's nodes finish by themselves after the last step (each waits until its last samples
 are acknowledged), then the recorder is stopped and finalises the bag. With ``in_process``
-the same nodes, with the same parameters, run in one process instead (ship_sil.inprocess).
+the same nodes, with the same parameters, run in one process instead (ship_sil.run.inprocess).
 """
 
 import json
@@ -18,14 +18,14 @@ import tempfile
 import threading
 import time
 
-from ship_plant.ros_interface import (parameter_overrides, TOPIC_CLOCK, TOPIC_COMMAND,
-                                      TOPIC_DIAGNOSTICS, TOPIC_NMEA_STATUS, TOPIC_ODOM,
-                                      TOPIC_REFERENCE, TOPIC_TRUTH)
+from ship_ros_common.parameters import parameter_overrides
+from ship_ros_common.topics import (TOPIC_CLOCK, TOPIC_COMMAND, TOPIC_DIAGNOSTICS,
+                                    TOPIC_NMEA_STATUS, TOPIC_ODOM, TOPIC_REFERENCE, TOPIC_TRUTH)
 from ship_sil.scenario import Scenario
 import yaml
 
 MODULES = {
-    'recorder': 'ship_sil.recorder',
+    'recorder': 'ship_sil.bags.recorder',
     'planner': 'ship_planner.planner_node',
     'controller': 'ship_controller.controller_node',
     'plant': 'ship_plant.plant_node',
@@ -96,7 +96,7 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
             **({'ready_nodes': ','.join(['controller'] + ['recorder'] * rec)} if sim_time
                else {}),
             **parameter_overrides('model.', s.model),
-            **parameter_overrides('path.', s.path),
+            'path.kind': s.path.kind, **parameter_overrides('path.', s.path),
             **parameter_overrides('reference_initial.', s.reference_initial),
         },
         'controller': {
@@ -160,7 +160,7 @@ class SilRun:
                  in_process: bool = False):
         """Prepare a run; plant_command (argv) replaces the simulated plant by a driver.
 
-        in_process: run every node in one process (ship_sil.inprocess, lockstep only), which
+        in_process: run every node in one process (ship_sil.run.inprocess, lockstep only), which
         is then the run's one loop process, named ``sil``, and speaks the recorder's protocol.
         """
         self.params = dict(params)
@@ -193,7 +193,7 @@ class SilRun:
         else:
             write_params_file(pfile, self.params[name])
         self.logs[name] = open(self.log_dir / f'{name}.log', 'w')
-        module = 'ship_sil.inprocess' if name == IN_PROCESS else MODULES[name]
+        module = 'ship_sil.run.inprocess' if name == IN_PROCESS else MODULES[name]
         cmd = [sys.executable, '-m', module, '--ros-args', '-r',
                f'__ns:={self.namespace}', '--params-file', str(pfile),
                '--log-level', self.log_level]
@@ -355,10 +355,10 @@ def environment(base: dict = None, isolate: bool = True) -> dict:
     """Return the environment of a run's processes (isolated domain, unbuffered output).
 
     isolate=False keeps the caller's ROS domain and discovery range (an external vessel); the
-    project's Fast DDS profile (ship_sil.isolation.FASTDDS_PROFILE) applies either way, unless
+    project's Fast DDS profile (ship_sil.run.isolation.FASTDDS_PROFILE) applies either way, unless
     the caller has set FASTRTPS_DEFAULT_PROFILES_FILE.
     """
-    from ship_sil.isolation import FASTDDS_PROFILE, isolated_env
+    from ship_sil.run.isolation import FASTDDS_PROFILE, isolated_env
     env = isolated_env(base) if isolate else dict(os.environ if base is None else base)
     env.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(FASTDDS_PROFILE))
     env['PYTHONUNBUFFERED'] = '1'

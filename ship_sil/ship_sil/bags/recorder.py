@@ -1,4 +1,4 @@
-"""Recorder node: every topic of the run into a rosbag2/MCAP bag (see ship_sil.bag).
+"""Recorder node: every topic of the run into a rosbag2/MCAP bag (see ship_sil.bags.mcap_io).
 
 Subscribes to the topics given in ``topics`` (``name|package/msg/Type`` entries) with raw
 (serialized) subscriptions, RELIABLE + KEEP_ALL like their publishers, and writes the CDR
@@ -28,10 +28,12 @@ import rclpy
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
-from ship_plant.ros_interface import (declare_simple, make_executor, QOS_DATA, ReadySignal,
-                                      TOPIC_DIAGNOSTICS, TOPIC_REFERENCE)
+from ship_ros_common.parameters import declare_simple
+from ship_ros_common.runner import declare_runner_parameters, make_executor
+from ship_ros_common.startup import ReadySignal
+from ship_ros_common.topics import QOS_DATA, TOPIC_DIAGNOSTICS, TOPIC_REFERENCE
 
-from ship_sil.bag import BagWriter, qos_dicts
+from ship_sil.bags.mcap_io import BagWriter, qos_dicts
 
 _STAMP = struct.Struct('<iI')  # builtin_interfaces/Time after the 4-byte CDR (LE) header
 
@@ -172,7 +174,7 @@ def main(args=None) -> int:
     node = None
     try:
         node = RecorderNode()
-        executor = make_executor()
+        executor = make_executor(declare_runner_parameters(node)[0])
         executor.add_node(node)
         print(json.dumps({'ready': True}), flush=True)
         last = time.monotonic()

@@ -1,7 +1,7 @@
 """The 3-DOF surface-ship model of the paper, eq. (1)-(4): the one place its equations live.
 
 State: pose eta = (x, y, psi) in the odom frame and body velocities nu = (u, v, r); see
-:mod:`ship_plant.frames` for how these map onto ROS frames. Inputs: surge force tau_u [N] and
+:mod:`ship_core.frames` for how these map onto ROS frames. Inputs: surge force tau_u [N] and
 yaw moment tau_r [N m]; there is no sway actuator (underactuated).
 
     M nu_dot + C(nu) nu + D nu = tau,     tau = (tau_u, 0, tau_r)        (1), (3)
@@ -26,7 +26,7 @@ Deviations from the printed paper (checked: expanding C(nu) nu of (3) gives exac
 
 from dataclasses import dataclass
 
-from ship_plant.config import param, validate
+from ship_core.config import param, validate
 
 
 @dataclass(frozen=True)
@@ -45,29 +45,6 @@ class ShipParams:
 
     def __post_init__(self):
         validate(self)
-
-
-@dataclass(frozen=True)
-class ModelMismatch:
-    """How far the plant's true parameters are from the model the planner and controller use.
-
-    Each field is a percentage: the plant's m11 is model.m11 * (1 + m11 / 100), and so on.
-    """
-
-    m11: float = param(0.0, 'error of m11', '%', gt=-90.0, le=900.0)
-    m22: float = param(0.0, 'error of m22', '%', gt=-90.0, le=900.0)
-    m33: float = param(0.0, 'error of m33', '%', gt=-90.0, le=900.0)
-    d11: float = param(0.0, 'error of d11', '%', gt=-90.0, le=900.0)
-    d22: float = param(0.0, 'error of d22', '%', gt=-90.0, le=900.0)
-    d33: float = param(0.0, 'error of d33', '%', gt=-90.0, le=900.0)
-
-    def __post_init__(self):
-        validate(self)
-
-    def apply(self, p: ShipParams) -> ShipParams:
-        """Return the true parameters of a plant whose nominal model is p."""
-        return ShipParams(**{name: getattr(p, name) * (1.0 + getattr(self, name) / 100.0)
-                             for name in ('m11', 'm22', 'm33', 'd11', 'd22', 'd33')})
 
 
 def accelerations(p: ShipParams, u: float, v: float, r: float,

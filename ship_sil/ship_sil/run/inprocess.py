@@ -1,8 +1,8 @@
 """In-process mode: the plant, planner, controller and recorder nodes in one process.
 
-``python -m ship_sil.inprocess --ros-args -r __ns:=/ship --params-file FILE`` builds the
+``python -m ship_sil.run.inprocess --ros-args -r __ns:=/ship --params-file FILE`` builds the
 nodes whose names FILE has parameters for (``/**/plant``, ``/**/planner``,
-``/**/controller``, ``/**/recorder``; ship_sil.launch writes it) in one rclpy context, adds
+``/**/controller``, ``/**/recorder``; ship_sil.run.launch writes it) in one rclpy context, adds
 them to one executor, plays the start-up handshake (ship_plant.ros_interface) in its order,
 and spins until the plant, the planner and the controller are done. It then finishes each
 of them (last samples acknowledged), takes what the recorder still has queued, and closes
@@ -17,7 +17,7 @@ payloads are identical to those of a process-per-node run (test_sil.py). This is
 alternative for speed (parameter sweeps, CI), not the reference structure: a real vessel's
 driver, or a controller under test in its own process, needs the process-per-node run.
 
-Stdout speaks the recorder's protocol (ship_sil.recorder): ``{"ready": true}`` once the
+Stdout speaks the recorder's protocol (ship_sil.bags.recorder): ``{"ready": true}`` once the
 nodes are built, a progress line about twice a second and the final report. Exit codes are
 those of ship_plant.ros_interface.run_node: 0 done, 2 bad parameter, 1 start-up timeout or
 failed run, 130 on SIGINT or SIGTERM (the bag is finalised with what was recorded).
@@ -32,12 +32,12 @@ import time
 import rclpy
 from rclpy.signals import SignalHandlerOptions
 from ship_controller.controller_node import ControllerNode
+from ship_core.config import ConfigError
 from ship_planner.planner_node import PlannerNode
-from ship_plant.config import ConfigError
 from ship_plant.plant_node import PlantNode
-from ship_plant.ros_interface import make_executor, spin_until_done
+from ship_ros_common.runner import declare_runner_parameters, make_executor, spin_until_done
 
-from ship_sil.recorder import RecorderNode
+from ship_sil.bags.recorder import RecorderNode
 
 #: The nodes a run can hold, in the order of the handshake: each one's start() waits for
 #: words from those before it (the recorder and the controller are readers of the planner's
@@ -113,12 +113,12 @@ def main(argv=None) -> int:
         for name, cls in NODES:
             if name in names:
                 nodes[name] = cls()
-        executor = make_executor()
+        executor_name, profile_dir = declare_runner_parameters(nodes['plant'])
+        executor = make_executor(executor_name)
         for node in nodes.values():
             executor.add_node(node)
         print(json.dumps({'ready': True}), flush=True)
         start(nodes, executor)
-        profile_dir = os.environ.get('SHIP_SIL_PROFILE')
         if profile_dir:  # measurement aid, as in run_node: one file for the whole process
             import cProfile
             prof = cProfile.Profile()

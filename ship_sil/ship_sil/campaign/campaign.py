@@ -20,8 +20,8 @@
 Run i gets the base scenario with its overrides and ``seed = scenario seed + i`` (every random
 process of the run), is written to ``runs/<id>/scenario.yaml`` and run as its own
 ``run_sil.py`` process, which takes a ROS domain of its own; its bag stays in
-``runs/<id>/bag``. The worker computes the run's metrics from the bag (ship_sil.analysis) and
-writes ``runs/<id>/result.json`` atomically; a run that fails is recorded as failed with the
+``runs/<id>/bag``. The worker computes the run's metrics from the bag
+(ship_sil.analysis.metrics) and writes ``runs/<id>/result.json`` atomically; a run that fails is recorded as failed with the
 reason and the campaign goes on. ``results.csv`` (one row per run, ordered by id, no wall
 times, so the same campaign gives the same table on any engine), ``summary.json`` and the
 figures are rebuilt from the result files. Re-running the same command resumes: runs with a
@@ -49,10 +49,10 @@ import subprocess
 import sys
 import time
 
-from ship_plant.config import ConfigError
+from ship_core.config import ConfigError
 import yaml
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 DISTRIBUTIONS = ('uniform', 'loguniform', 'normal', 'choice')
 METRIC_COLUMNS = (
     'position_settling_s', 'heading_settling_s', 'position_rms_m', 'position_max_m',
@@ -241,7 +241,7 @@ def run_one(task: dict) -> dict:
 
 def _metrics(bag: Path, task: dict) -> dict:
     import numpy as np
-    from ship_sil.analysis import load_run, metrics
+    from ship_sil.analysis.metrics import load_run, metrics
     run = load_run(bag)
     m = metrics(run, task['bounds']['position_m'], task['bounds']['heading_rad'],
                 transient=task['steady_after'])
@@ -548,7 +548,7 @@ def main(argv) -> int:
         print()
     rows = campaign.table()
     if not args.no_figures and rows:
-        from ship_sil.campaign_figures import campaign_figures
+        from ship_sil.analysis.campaign_figures import campaign_figures
         campaign_figures(campaign, rows)
     counts = json.loads((out / 'summary.json').read_text())['verdicts']
     print(f'campaign {spec["name"]}: {len(rows)}/{len(runs)} runs finished: '

@@ -3,7 +3,7 @@
 Runs exactly what the SIL nodes do, in one process: at control step k (t_k = k / rate) the
 planner gives reference k, the controller computes command k from the plant's state k as
 odometry carries it (through the odometry sensor's noise, and yaw through a quaternion,
-:func:`ship_plant.frames.measured_yaw`), and the plant integrates one period with that
+:func:`ship_core.frames.measured_yaw`), and the plant integrates one period with that
 command held (zero-order hold). A dropped odometry sample gets no command: the actuators
 hold the previous one. The SIL must reproduce these numbers; test/test_sil.py compares them.
 """
@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from ship_controller.backstepping import BacksteppingController
+from ship_core.frames import measured_yaw
 from ship_planner.planner import Planner
 from ship_plant.environment import OdometrySensor
-from ship_plant.frames import measured_yaw
 from ship_plant.plant import Plant
 
 from ship_sil.scenario import Scenario

@@ -15,8 +15,8 @@ import math
 from pathlib import Path
 
 import numpy as np
-from ship_sil.bag import bag_metadata, BagError, read_messages
-from ship_sil.closed_loop import settling_time
+from ship_sil.bags.mcap_io import bag_metadata, BagError, read_messages
+from ship_sil.run.closed_loop import settling_time
 import yaml
 
 #: Topic suffixes a bag must have to be analysed, and those used when present.

@@ -30,7 +30,7 @@ import socket
 import sys
 import time
 
-from ship_plant.config import ConfigError, from_dict, param, validate
+from ship_core.config import ConfigError, from_dict, param, validate
 from ship_plant.plant import Plant
 
 from ship_vessel_driver.nmea import (Command, DEFAULT_DATUM, gga, hdt, heading_of,

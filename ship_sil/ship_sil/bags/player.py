@@ -18,8 +18,9 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
-from ship_plant.ros_interface import QOS_DATA, to_time, TOPIC_CLOCK
-from ship_sil.recorder import message_class
+from ship_ros_common.stamps import to_time
+from ship_ros_common.topics import QOS_DATA, TOPIC_CLOCK
+from ship_sil.bags.recorder import message_class
 import yaml
 
 
@@ -87,7 +88,7 @@ def recorded_qos(bag: Path) -> dict:
 def play(args) -> int:
     """Replay the bag; return the exit code."""
     from rosbags.highlevel import AnyReader
-    from ship_sil.bag import BagError, bag_metadata
+    from ship_sil.bags.mcap_io import bag_metadata, BagError
     bag = Path(args.bag)
     try:
         bag_metadata(bag)

@@ -1,0 +1,1 @@
+"""Tracking controller of the underactuated ship: the backstepping law and its node."""

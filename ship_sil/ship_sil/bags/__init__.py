@@ -1,0 +1,1 @@
+"""Bags: writing, reading and recovering MCAP files, the recorder node and the player."""

@@ -1,0 +1,1 @@
+"""Tools: controller re-simulation from a bag, the smoke test, the DDS ping-pong floor."""
