@@ -15,8 +15,9 @@ X_e = (x_e, y_e) in odom, U_e = (u_e, v_e) in the body frame, psi_e = wrap(psi -
 
 so that, with u_e' = tau_1 and r_e' = tau_3 (eq. (25)), the closed loop is (38)/(48):
 z_u' = -c1 z_u - (R^T X_e)_1 + f_u and z_r' = -c z_r - (psi_e - mu u z_v). The physical inputs
-follow from u' = tau_1 + u_r' and r' = tau_3 + r_r' through the model (eq. (26) solved for tau):
-tau_u = m11 (tau_1 + u_r') - m22 v r + d11 u, tau_r = m33 (tau_3 + r_r') - (m11 - m22) u v + d33 r.
+follow from u' = tau_1 + u_r' and r' = tau_3 + r_r' through the model's inverse dynamics
+(eq. (26) solved for tau, :func:`ship_core.model.inverse_dynamics`):
+tau_u = m11 (tau_1 + u_r') + d11 u - m22 v r, tau_r = m33 (tau_3 + r_r') - (m11 - m22) u v + d33 r.
 
 Exact derivatives of the virtual controls (``derivative='exact'``, the default). With
 R' = r R S (S the 90 deg rotation) and X_e' = R U_e + lambda:
@@ -25,7 +26,8 @@ R' = r R S (S the 90 deg rotation) and X_e' = R U_e + lambda:
     alpha_v' = -kappa v_e - kappa (R^T lambda)_2 - r alpha_u
     alpha_r' = -c_r (r_e - mu (u' z_v + u z_v')),  z_v' = -mu u r_e - mu z_u r_r + delta_v
 
-with u' from the model and the surge command just computed. Every quantity is measured or
+with u' from the model (:func:`ship_core.model.accelerations`) and the surge command just
+computed. Every quantity is measured or
 known, so nothing needs to be dropped.
 
 Deviations from the printed paper (``derivative='printed'`` keeps the printed law):
@@ -53,7 +55,7 @@ from typing import NamedTuple
 from ship_core.config import param, validate
 from ship_core.frames import wrap_angle
 from ship_core.limits import ActuatorLimits
-from ship_core.model import ShipParams
+from ship_core.model import accelerations, inverse_dynamics, ShipParams
 
 DERIVATIVES = ('exact', 'printed')
 
@@ -122,7 +124,7 @@ class BacksteppingController:
     def compute(self, x, y, psi, u, v, r, ref) -> Command:
         """Return the command for ship state (x, y, psi, u, v, r) tracking reference ref.
 
-        ref has the fields of :class:`ship_planner.planner.Reference` (x, y, psi, u, v, r,
+        ref has the fields of :class:`ship_core.reference.Reference` (x, y, psi, u, v, r,
         du, dv, dr); psi may be wrapped or not.
         """
         p, g = self.p, self.g
@@ -146,7 +148,7 @@ class BacksteppingController:
         z_u, z_v = u_e - a_u, v_e - a_v
         f_u = mu * z_v * ref.r - g.c4 * z_u * z_v * z_v
         tau1 = a_u_d - g.c1 * z_u - ex + f_u
-        tau_u = p.m11 * (tau1 + ref.du) - p.m22 * v * r + p.d11 * u
+        tau_u = inverse_dynamics(p, u, v, r, tau1 + ref.du, 0.0)[0]
         tau_u_applied = max(-self.limits.tau_u_max, min(self.limits.tau_u_max, tau_u))
 
         dr22 = p.d22 / p.m22
@@ -158,11 +160,11 @@ class BacksteppingController:
         z_v_d = -mu * u * r_e - mu * z_u * ref.r + delta_v
         sigma_d = r_e - mu * u * z_v_d
         if self.exact:
-            u_d = (p.m22 * v * r - p.d11 * u + tau_u_applied) / p.m11
+            u_d = accelerations(p, u, v, r, tau_u_applied, 0.0)[0]
             sigma_d -= mu * u_d * z_v
         a_r_d = -g.cr * sigma_d
         tau3 = a_r_d - sigma - g.c * z_r
-        tau_r = p.m33 * (tau3 + ref.dr) - (p.m11 - p.m22) * u * v + p.d33 * r
+        tau_r = inverse_dynamics(p, u, v, r, 0.0, tau3 + ref.dr)[1]
 
         tau_u_out, tau_r_out, saturated = self.limits.clip(tau_u, tau_r)
         v4 = lyapunov_v4(x_e, y_e, psi_e, z_u, z_v, z_r)
