@@ -7,9 +7,10 @@
   <maintainer email="ship-sil@example.com">Ship SIL maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>ship_plant</exec_depend>
+  <exec_depend>ship_core</exec_depend>
   <exec_depend>ship_interfaces</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>ship_ros_common</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
 

@@ -1,0 +1,137 @@
+# The simulated plant, lockstep, with the planner and the controller as its reader
+# nodes (no recorder). run_sil.py writes the parameters of every run itself.
+#
+# Use: lib/ship_plant/plant_node --ros-args -r __ns:=/ship \
+#          --params-file share/ship_plant/config/plant.yaml   (paths in the install space)
+# Every parameter is read-only; units are in brackets.
+/**/plant:
+  ros__parameters:
+    # subscribers of /clock to wait for before the first sample; >= 0
+    clock_subscribers: 0
+    # publishers of cmd_wrench to wait for (reader side); >= 0
+    command_publishers: 1
+    # realtime: zero thrust when the newest command is older than this [s]; > 0
+    command_timeout: 0.5
+    # control (odometry) rate [Hz]; > 0 and <= 1000
+    control_rate: 50.0
+    # simulated duration [s]; > 0
+    duration: 450.0
+    # rclpy executor that spins the node; one of events, single
+    executor: events
+    # lockstep or realtime; one of lockstep, realtime
+    mode: lockstep
+    # subscribers of odom to wait for before the first sample; >= 0
+    odom_subscribers: 1
+    # measurement aid: write a cProfile of the spin loop into this directory; empty: none
+    profile_dir: ''
+    # comma-separated names of the reader nodes whose word on sil/ready (their readers have matched) sample 0 waits for; empty: none
+    ready_nodes: planner,controller
+    # realtime: log the jitter of the step period (|wall interval - period|, p50, p99) at the end
+    report_timing: false
+    # seed of the disturbances and the odometry noise; >= 0 and <= 2.14748e+09
+    seed: 0
+    # how long the start-up gates may take [s]; > 0
+    startup_timeout: 20.0
+    # RK4 steps per control period; >= 1 and <= 1000
+    substeps: 1
+    # subscribers of odom/ground_truth to wait for; >= 0
+    truth_subscribers: 0
+    disturbance:
+      # extra linear surge drag (the paper's drag test: 0.05) [kg/s]; >= 0
+      drag_u: 0.0
+      # extra linear sway drag (the paper's drag test: 0.05) [kg/s]; >= 0
+      drag_v: 0.0
+      # constant body-frame surge force [N]
+      force_x: 0.0
+      # constant body-frame sway force [N]
+      force_y: 0.0
+      # constant yaw moment [N m]
+      moment_z: 0.0
+      current:
+        # amplitude of the slow sinusoidal speed variation [m/s]; >= 0 and <= 10
+        amplitude: 0.0
+        # direction the current flows towards, from +x to +y [rad]; >= -6.28319 and <= 6.28319
+        direction: 0.0
+        # period of the speed variation [s]; > 0
+        period: 600.0
+        # mean current speed [m/s]; >= 0 and <= 10
+        speed: 0.0
+        variation:
+          # stationary standard deviation (0: off), in the unit of the quantity it varies; >= 0
+          sigma: 0.0
+          # correlation time [s]; > 0
+          tau: 60.0
+      wave_drift:
+        # direction the force pushes towards, from +x to +y [rad]; >= -6.28319 and <= 6.28319
+        direction: 0.0
+        # mean drift force [N]; >= 0
+        force: 0.0
+        variation:
+          # stationary standard deviation (0: off), in the unit of the quantity it varies; >= 0
+          sigma: 0.0
+          # correlation time [s]; > 0
+          tau: 30.0
+      wind:
+        # yaw load coefficient N = 2 c_n u_w v_w [N s^2/m]; >= -10 and <= 10
+        c_n: 0.01
+        # surge load coefficient X = c_x V u_w [N s^2/m^2]; >= 0
+        c_x: 0.04
+        # sway load coefficient Y = c_y V v_w [N s^2/m^2]; >= 0
+        c_y: 0.08
+        # direction the wind blows towards, from +x to +y [rad]; >= -6.28319 and <= 6.28319
+        direction: 0.0
+        # mean wind speed [m/s]; >= 0 and <= 100
+        speed: 0.0
+        gust:
+          # stationary standard deviation (0: off), in the unit of the quantity it varies; >= 0
+          sigma: 0.0
+          # correlation time [s]; > 0
+          tau: 5.0
+    initial_state:
+      # heading (yaw), counter-clockwise from +x [rad]
+      psi: 0.0
+      # yaw rate [rad/s]
+      r: 0.0
+      # surge velocity [m/s]
+      u: 0.0
+      # sway velocity [m/s]
+      v: 0.0
+      # position along odom +x [m]
+      x: 0.0
+      # position along odom +y [m]
+      y: 0.0
+    limits:
+      # command delay, a whole number of control periods [s]; >= 0 and <= 10
+      delay: 0.0
+      # largest yaw moment magnitude (.inf: unlimited) [N m]; > 0
+      tau_r_max: .inf
+      # fastest change of the yaw moment (.inf: unlimited) [N m/s]; > 0
+      tau_r_rate_max: .inf
+      # largest surge force magnitude (.inf: unlimited) [N]; > 0
+      tau_u_max: .inf
+      # fastest change of the surge force (.inf: unlimited) [N/s]; > 0
+      tau_u_rate_max: .inf
+    model:
+      # linear surge damping d11 [kg/s]; > 0
+      d11: 70.0
+      # linear sway damping d22 [kg/s]; > 0
+      d22: 100.0
+      # linear yaw damping d33 [kg m^2/s]; > 0
+      d33: 50.0
+      # surge inertia m11 (mass plus added mass) [kg]; > 0
+      m11: 200.0
+      # sway inertia m22 (mass plus added mass) [kg]; > 0
+      m22: 250.0
+      # yaw inertia m33 (moment of inertia plus added) [kg m^2]; > 0
+      m33: 80.0
+    odometry:
+      # probability that a sample is lost; >= 0 and < 1
+      dropout: 0.0
+      # standard deviation of the heading [rad]; >= 0
+      heading_sigma: 0.0
+      # standard deviation of x and y [m]; >= 0
+      position_sigma: 0.0
+      # standard deviation of u and v [m/s]; >= 0
+      velocity_sigma: 0.0
+      # standard deviation of r [rad/s]; >= 0
+      yaw_rate_sigma: 0.0

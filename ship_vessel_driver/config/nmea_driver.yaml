@@ -1,0 +1,32 @@
+# The NMEA 0183 vessel driver: sentences in over UDP, odometry out, commands back to the
+# vessel (docs/vessel_interface.md).
+#
+# Use: lib/ship_vessel_driver/nmea_driver --ros-args -r __ns:=/ship \
+#          --params-file share/ship_vessel_driver/config/nmea_driver.yaml   (paths in the install space)
+# Every parameter is read-only; units are in brackets.
+/**/nmea_driver:
+  ros__parameters:
+    # send zero thrust when no command came for this long [s]; > 0
+    command_timeout: 0.5
+    # latitude of the origin of the odom frame [deg]; > -90 and < 90
+    datum_lat: 63.438
+    # longitude of the origin of the odom frame [deg]; >= -180 and <= 180
+    datum_lon: 10.399
+    # rclpy executor that spins the node; one of events, single
+    executor: events
+    # rate of the zero-thrust commands sent while no command comes [Hz]; > 0 and <= 1000
+    heartbeat_rate: 10.0
+    # address to receive NMEA sentences on (loopback by default; 0.0.0.0 for all)
+    nmea_address: 127.0.0.1
+    # UDP port of the NMEA sentences; >= 1 and <= 65535
+    nmea_port: 10110
+    # measurement aid: write a cProfile of the spin loop into this directory; empty: none
+    profile_dir: ''
+    # odometry rate [Hz]; > 0 and <= 1000
+    rate: 50.0
+    # publish no odometry when a source (position, heading, velocity, rate of turn) is older [s]; > 0
+    stale_timeout: 0.5
+    # address the commands are sent to
+    vessel_address: 127.0.0.1
+    # UDP port the commands are sent to; >= 1 and <= 65535
+    vessel_port: 10111

@@ -1,0 +1,62 @@
+"""Each node's parameters file under its package's config/ is the node's own, key for key.
+
+A node started with ``--ros-args --params-file <pkg>/config/<node>.yaml`` ignores a key it
+does not declare, so a misspelt or stale key would silently do nothing: here every key of
+each file is a parameter that the node declares, every parameter the node declares is in
+the file (with its description as the comment above it), and the node takes the values.
+"""
+
+from conftest import ROOT
+import pytest
+import yaml
+
+pytestmark = pytest.mark.ros
+
+CONFIGS = (
+    ('ship_plant', 'plant', 'ship_plant.plant_node', 'PlantNode'),
+    ('ship_planner', 'planner', 'ship_planner.planner_node', 'PlannerNode'),
+    ('ship_controller', 'controller', 'ship_controller.controller_node', 'ControllerNode'),
+    ('ship_vessel_driver', 'nmea_driver', 'ship_vessel_driver.nmea_driver_node',
+     'NmeaDriverNode'),
+)
+#: Parameters that rclpy declares on every node by itself.
+RCLPY_OWN = {'use_sim_time', 'start_type_description_service'}
+
+
+def flatten(tree: dict, prefix: str = '') -> dict:
+    out = {}
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            out.update(flatten(value, f'{prefix}{key}.'))
+        else:
+            out[prefix + key] = value
+    return out
+
+
+@pytest.mark.parametrize('pkg,name,module,cls', CONFIGS)
+def test_config_file_is_the_nodes_own(pkg, name, module, cls):
+    import importlib
+
+    import rclpy
+    from ship_ros_common.runner import declare_runner_parameters
+    path = ROOT / pkg / 'config' / f'{name}.yaml'
+    data = yaml.safe_load(path.read_text())
+    assert list(data) == [f'/**/{name}'], list(data)
+    in_file = flatten(data[f'/**/{name}']['ros__parameters'])
+    rclpy.init(args=['--ros-args', '--params-file', str(path)])
+    try:
+        node = getattr(importlib.import_module(module), cls)()
+        declare_runner_parameters(node)
+        declared = set(node._parameters) - RCLPY_OWN
+        assert set(in_file) == declared, (f'{path.name}: not declared by the node '
+                                          f'{sorted(set(in_file) - declared)}, missing '
+                                          f'{sorted(declared - set(in_file))}')
+        for key, value in in_file.items():
+            assert node.get_parameter(key).value == value, key
+        text = path.read_text()
+        for key in in_file:
+            description = node.describe_parameters([key])[0].description
+            assert f'# {description}' in text, (key, description)
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
