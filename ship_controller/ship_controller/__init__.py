@@ -1,1 +1,1 @@
-"""Tracking controller of the underactuated ship: the backstepping law and its node."""
+"""Tracking controller of the underactuated ship: backstepping law, pairing core, node."""

@@ -27,8 +27,7 @@ R' = r R S (S the 90 deg rotation) and X_e' = R U_e + lambda:
     alpha_r' = -c_r (r_e - mu (u' z_v + u z_v')),  z_v' = -mu u r_e - mu z_u r_r + delta_v
 
 with u' from the model (:func:`ship_core.model.accelerations`) and the surge command just
-computed. Every quantity is measured or
-known, so nothing needs to be dropped.
+computed. Every quantity is measured or known, so nothing needs to be dropped.
 
 Deviations from the printed paper (``derivative='printed'`` keeps the printed law):
 

@@ -5,28 +5,18 @@ publishes ``cmd_wrench`` (geometry_msgs/WrenchStamped, force.x = tau_u [N], torq
 tau_r [N m]) and ``controller/diagnostics`` (ship_interfaces/ControllerDiagnostics), both
 stamped like the odometry they answer.
 
-Pairing odometry with a reference (parameter ``mode``):
-
-* ``lockstep``: odometry k is paired with the reference of the same stamp, whichever arrives
-  first; nothing depends on arrival order or on the wall clock.
-* ``realtime`` (SIL paced to the wall clock) and ``external`` (a real or emulated vessel on
-  the wall clock): each odometry sample is paired with the newest reference whose stamp is
-  not later than its own, and answered at once. Odometry with no such reference, or with
-  only one older than ``stale_timeout``, gets no command (counted as ``no_reference``).
-
-Watchdog (``realtime`` and ``external``, armed by the first command): a timer on the node's
-clock checks, at the control rate, when odometry last arrived and how new the newest
-reference is. When either is older than ``stale_timeout``, the controller publishes zero
-commands, with diagnostics whose status says why (STATUS_STALE_ODOMETRY,
-STATUS_STALE_REFERENCE), logs it once, and logs again when data returns; the law's commands
-resume with the first fresh pair.
+Pairing odometry with a reference (parameter ``mode``: ``lockstep``, ``realtime`` or
+``external``) and the watchdog that commands zero thrust when odometry or reference is older
+than ``stale_timeout`` (``realtime`` and ``external``) are decided by the ROS-free core
+:mod:`ship_controller.pairing`, whose documentation gives their rules; this node logs what
+they report and publishes the commands.
 
 Odometry or references that are not finite or not physically possible
-(ship_plant.ros_interface.plausible_*) are rejected (counted, logged throttled) and produce
-no command; a command the law makes non-finite is replaced by zero thrust.
+(ship_core.limits.plausible_state, ship_core.reference.plausible_reference) are rejected
+(counted, logged throttled) and produce no command; a command the law makes non-finite is
+replaced by zero thrust.
 """
 
-from collections import deque
 import sys
 import time
 
@@ -34,6 +24,8 @@ from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from ship_controller.backstepping import BacksteppingController, Gains
+from ship_controller.pairing import (LockstepPairing, OK, RealtimePairing, STALE_ODOMETRY,
+                                     STALE_REFERENCE, STALE_WHAT, Watchdog)
 from ship_controller.ros_messages import diagnostics_fields, DiagnosticsCdr, watchdog_fields
 from ship_core.config import from_dict
 from ship_core.limits import ActuatorLimits
@@ -53,6 +45,14 @@ from ship_ros_common.topics import (QOS_DATA, TOPIC_COMMAND, TOPIC_DIAGNOSTICS, 
                                     TOPIC_REFERENCE)
 
 RECORDS = (('model', ShipParams()), ('gains', Gains()), ('limits', ActuatorLimits()))
+#: The core's statuses as ControllerDiagnostics statuses (the same values).
+STATUS = {OK: ControllerDiagnostics.STATUS_OK,
+          STALE_ODOMETRY: ControllerDiagnostics.STATUS_STALE_ODOMETRY,
+          STALE_REFERENCE: ControllerDiagnostics.STATUS_STALE_REFERENCE}
+assert all(k == v for k, v in STATUS.items()), STATUS
+#: The counts logged at the end (those not zero), in this order.
+COUNTS = ('rejected_odom', 'rejected_reference', 'no_reference', 'unsafe_command',
+          'stale_odometry', 'stale_reference', 'reference_out_of_order')
 
 
 class ControllerNode(Node):
@@ -97,25 +97,24 @@ class ControllerNode(Node):
         if self.mode != 'external':
             self.subscribe_reference()
             self.ready = ReadySignal(self)
-        self.refs = {}  # lockstep: stamp ns -> (step, Reference), waiting for their odometry
-        self.states = {}  # lockstep: stamp ns -> state, waiting for their reference
-        self.queue = deque()  # realtime/external: (stamp ns, step, Reference), oldest first
-        self.stale_ns = int(self.stale_timeout * 1e9)
-        self.odom_arrival = None  # node clock [ns] when the newest odometry arrived
-        self.watchdog = None  # status of the watchdog's zero commands while they last
-        if self.mode != 'lockstep':
+        stale_ns = int(self.stale_timeout * 1e9)
+        self.watchdog = None  # realtime and external only
+        if self.mode == 'lockstep':
+            self.pairing = LockstepPairing(self.last_step)
+        else:
+            self.pairing = RealtimePairing(stale_ns, self.last_step)
+            self.watchdog = Watchdog(self.pairing, stale_ns)
             self.create_timer(1.0 / rate, self.on_watchdog)
-        self.published = 0
-        self.zero_commands = 0
         self.t_odom = 0.0
         self.cmd_cdr = WrenchCdr()
         self.diag_cdr = DiagnosticsCdr()
-        self.watchdog_zero = 0
-        self.counts = {'rejected_odom': 0, 'rejected_reference': 0, 'no_reference': 0,
-                       'unsafe_command': 0, 'stale_odometry': 0, 'stale_reference': 0,
-                       'reference_out_of_order': 0}
-        self.done = False
+        self.counts = {'rejected_odom': 0, 'rejected_reference': 0, 'unsafe_command': 0}
         self.exit_code = 0
+
+    @property
+    def done(self) -> bool:
+        """Return whether the command of the run's last step has been made."""
+        return self.pairing.done
 
     def subscribe_reference(self) -> None:
         """Subscribe to the reference (the planner waits for this subscription)."""
@@ -127,7 +126,7 @@ class ControllerNode(Node):
 
         With a simulated plant: once the odometry and reference readers have matched their
         writers, say so on ``sil/ready``; the plant's sample 0 waits for it
-        (ship_plant.ros_interface, Start-up).
+        (ship_ros_common.startup).
 
         External mode: first wait until the odometry subscription has matched the vessel's
         driver, and only then subscribe to the reference. The planner starts the reference
@@ -167,21 +166,12 @@ class ControllerNode(Node):
                                     f'({self.counts["rejected_odom"]} so far)',
                                     throttle_duration_sec=1.0)
             return
-        if self.mode != 'lockstep':
-            self.odom_arrival = self.get_clock().now().nanoseconds
-            q = self.queue
-            while len(q) > 1 and q[1][0] <= ns:  # drop references newer ones replace
-                q.popleft()
-            if q and ns - self.stale_ns <= q[0][0] <= ns:
-                self.command(ns, state, *q[0][1:])
-            elif q or self.published:  # (odometry before the reference's start is expected)
-                self.counts['no_reference'] += 1
-            return
-        pair = self.refs.pop(ns, None)
-        if pair is None:
-            self.states[ns] = state
+        if self.watchdog is None:
+            pair = self.pairing.odometry(ns, state)
         else:
-            self.command(ns, state, *pair)
+            pair = self.pairing.odometry(ns, state, self.get_clock().now().nanoseconds)
+        if pair is not None:
+            self.command(ns, *pair)
 
     def on_reference(self, raw: bytes) -> None:
         try:
@@ -198,17 +188,9 @@ class ControllerNode(Node):
                                     f'({self.counts["rejected_reference"]} so far)',
                                     throttle_duration_sec=1.0)
             return
-        if self.mode != 'lockstep':
-            if self.queue and ns <= self.queue[-1][0]:
-                self.counts['reference_out_of_order'] += 1
-                return
-            self.queue.append((ns, step, ref))
-            return
-        state = self.states.pop(ns, None)
-        if state is None:
-            self.refs[ns] = (step, ref)
-        else:
-            self.command(ns, state, step, ref)
+        pair = self.pairing.reference(ns, step, ref)
+        if pair is not None:
+            self.command(ns, *pair)
 
     def command(self, ns: int, state: tuple, step: int, ref) -> None:
         """Publish the command for stamp ns (reference sample step), and its diagnostics."""
@@ -221,49 +203,35 @@ class ControllerNode(Node):
         self.pub_cmd.publish(self.cmd_cdr.encode(ns, c.tau_u, c.tau_r))
         self.timing.add(time.perf_counter() - self.t_odom)
         self.pub_diag.publish(self.diag_cdr.encode(ns, diagnostics_fields(c, step)))
-        self.published += 1
-        if len(self.refs) > 1000:  # references of odometry samples that were lost
-            for old in [t for t in self.refs if t < ns]:
-                del self.refs[old]
         if self.watchdog is not None:
-            self.get_logger().info(f'tracking resumed after {self.watchdog_zero} zero commands')
-            self.watchdog = None
-        if self.last_step is not None and step >= self.last_step:
-            self.done = True
+            zeros = self.watchdog.command()
+            if zeros is not None:
+                self.get_logger().info(f'tracking resumed after {zeros} zero commands')
 
     def on_watchdog(self) -> None:
         """Command zero while odometry or reference is stale (realtime and external)."""
-        if self.published == 0 or self.done:
-            return  # armed by the first command
         now = self.get_clock().now().nanoseconds
-        if now - self.odom_arrival > self.stale_ns:
-            status, what = ControllerDiagnostics.STATUS_STALE_ODOMETRY, 'odometry'
-            age = now - self.odom_arrival
-        elif not self.queue or now - self.queue[-1][0] > self.stale_ns:
-            status, what = ControllerDiagnostics.STATUS_STALE_REFERENCE, 'reference'
-            age = now - self.queue[-1][0] if self.queue else 0
-        else:
+        zero = self.watchdog.tick(now)
+        if zero is None:
             return
-        if self.watchdog != status:
-            self.counts['stale_' + what] += 1
-            self.watchdog_zero = 0
-            self.get_logger().warning(f'{what} is stale ({age * 1e-9:.2f} s > '
-                                      f'{self.stale_timeout:g} s): commanding zero thrust')
-            self.watchdog = status
-        step = self.queue[-1][1] if self.queue else 0
+        if zero.changed:
+            self.get_logger().warning(f'{STALE_WHAT[zero.status]} is stale ('
+                                      f'{zero.age_ns * 1e-9:.2f} s > {self.stale_timeout:g} '
+                                      f's): commanding zero thrust')
         self.pub_cmd.publish(self.cmd_cdr.encode(now, 0.0, 0.0))
-        self.pub_diag.publish(self.diag_cdr.encode(now, watchdog_fields(status, step)))
-        self.zero_commands += 1
-        self.watchdog_zero += 1
+        self.pub_diag.publish(self.diag_cdr.encode(now, watchdog_fields(STATUS[zero.status],
+                                                                        zero.step)))
 
     def finish(self) -> None:
         """Wait until the plant and recorder have every command."""
         finish_publishers((self.pub_cmd, self.pub_diag))
-        n = self.published + self.zero_commands
+        n = self.pairing.commands + (self.watchdog.zero_commands if self.watchdog else 0)
         self.get_logger().info(f'published {self.pub_cmd.topic_name}={n} '
                                f'{self.pub_diag.topic_name}={n}')
         self.timing.report(self, 'odom_to_command')
-        bad = {k: v for k, v in self.counts.items() if v}
+        counts = {**self.counts, **self.pairing.counts,
+                  **(self.watchdog.counts if self.watchdog else {})}
+        bad = {k: counts[k] for k in COUNTS if counts.get(k)}
         if bad:
             self.get_logger().warning(f'finished with {bad}')
 
