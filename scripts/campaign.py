@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Run a campaign of SIL runs: python scripts/campaign.py SPEC [--cluster ADDRESS|local] ...
 
---help lists the options; ship_sil/ship_sil/campaign.py describes the spec and the results.
+--help lists the options; docs/campaigns.md describes the spec and the results.
 """
 
 from pathlib import Path
@@ -12,5 +12,5 @@ import _env  # noqa: E402
 
 if __name__ == '__main__':
     _env.ensure()
-    from ship_sil.campaign.campaign import main  # noqa: E402
+    from ship_sil.campaign.cli import main  # noqa: E402
     sys.exit(main(sys.argv[1:]))

@@ -8,7 +8,8 @@ import time
 
 from conftest import ROOT
 import pytest
-from ship_sil.campaign.campaign import expand, load_spec, run_one, SpecError
+from ship_sil.campaign.runs import run_one
+from ship_sil.campaign.spec import expand, load_spec, SpecError
 import yaml
 
 SMALL = {

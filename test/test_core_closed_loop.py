@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 from ship_controller.backstepping import Gains
-from ship_sil.run.closed_loop import settling_time, simulate
+from ship_sil.analysis.tracking import settling_time
+from ship_sil.run.closed_loop import simulate
 from ship_sil.scenario import BUILTIN
 
 

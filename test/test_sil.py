@@ -6,7 +6,8 @@ import re
 from conftest import ROOT
 import numpy as np
 import pytest
-from ship_sil.run.closed_loop import settling_time, simulate
+from ship_sil.analysis.tracking import settling_time
+from ship_sil.run.closed_loop import simulate
 from ship_sil.scenario import BUILTIN
 from sil_helpers import published_counts, read_mcap, run_sil
 import yaml

@@ -79,7 +79,8 @@ def stamp_ns(msg):
 
 def test_external_vessel_tracks_the_path_like_the_simulation(vessel_env, tmp_path):
     from ship_sil.analysis.metrics import load_run, metrics
-    from ship_sil.run.closed_loop import settling_time, simulate
+    from ship_sil.analysis.tracking import settling_time
+    from ship_sil.run.closed_loop import simulate
     from ship_sil.scenario import BUILTIN
     ports = free_udp_ports(2)
     emu = start_emulator(vessel_env, ports, tmp_path)

@@ -10,7 +10,8 @@ only need both frames to have the same handedness, so they hold unchanged in ROS
 * body frame ``base_link`` (REP-103), FLU: x forward (u), y to port (v), z up (r = angular z).
 
 A user whose plant or data is NED/FRD (x north, y east, heading clockwise from north, y to
-starboard) must convert at the vessel boundary; :func:`ned_to_enu_pose` does it for poses.
+starboard) must convert at the vessel boundary; :func:`ned_to_enu_pose` does it for poses,
+:func:`yaw_of_heading` and :func:`heading_of_yaw` for headings.
 Heading differences are wrapped with :func:`wrap_angle` to (-pi, pi].
 """
 
@@ -45,6 +46,16 @@ def measured_yaw(yaw: float) -> float:
     return yaw_from_quaternion(*quaternion_from_yaw(yaw))
 
 
+def yaw_of_heading(heading: float) -> float:
+    """Return the ENU yaw in (-pi, pi] of a heading [rad] clockwise from north."""
+    return wrap_angle(0.5 * math.pi - heading)
+
+
+def heading_of_yaw(yaw: float) -> float:
+    """Return the heading [rad] in [0, 2 pi), clockwise from north, of an ENU yaw."""
+    return (0.5 * math.pi - yaw) % (2.0 * math.pi)
+
+
 def ned_to_enu_pose(north: float, east: float, heading: float) -> tuple:
     """Return (x, y, yaw) in ENU for a NED position and a heading clockwise from north."""
-    return east, north, wrap_angle(0.5 * math.pi - heading)
+    return east, north, yaw_of_heading(heading)

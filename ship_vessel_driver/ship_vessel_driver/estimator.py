@@ -27,6 +27,8 @@ from dataclasses import dataclass
 import math
 from typing import Optional
 
+from ship_core.frames import wrap_angle
+
 from ship_vessel_driver.nmea import (enu_yaw, Fix, Heading, LocalFrame, RateOfTurn, Velocity,
                                      yaw_rate)
 
@@ -67,7 +69,7 @@ class NavigationEstimator:
                 (y0, t0), (y1, t1) = self._headings
                 if t1 > t0:
                     self.samples['yaw_rate'] = _Sample(
-                        (math.remainder(y1 - y0, 2 * math.pi) / (t1 - t0),), t)
+                        (wrap_angle(y1 - y0) / (t1 - t0),), t)
         elif isinstance(msg, Velocity):
             self.samples['velocity'] = _Sample((msg.sog_mps, msg.cog_deg), t)
         elif isinstance(msg, RateOfTurn) and msg.valid:
@@ -91,7 +93,7 @@ class NavigationEstimator:
             return None, reason
         pos, head, vel, rate = (self.samples[n] for n in self.SOURCES)
         r = rate.value[0]
-        yaw = math.remainder(head.value[0] + r * (t - head.t), 2 * math.pi)
+        yaw = wrap_angle(head.value[0] + r * (t - head.t))
         sog, cog = vel.value
         if cog is None:
             course = yaw

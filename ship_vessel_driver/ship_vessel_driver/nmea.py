@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 import math
 from typing import Optional
 
+from ship_core.frames import heading_of_yaw, yaw_of_heading
+
 KNOT = 1852.0 / 3600.0  # [m/s]
 WGS84_A = 6378137.0  # semi-major axis [m]
 WGS84_E2 = 6.69437999014e-3  # first eccentricity squared
@@ -320,7 +322,7 @@ class LocalFrame:
 
 def enu_yaw(heading_deg: float) -> float:
     """Return the ROS yaw [rad] (counter-clockwise from east) of a heading clockwise from north."""
-    return math.remainder(math.radians(90.0 - heading_deg), 2.0 * math.pi)
+    return yaw_of_heading(math.radians(heading_deg))
 
 
 def body_velocity(sog_mps: float, cog_deg: float, heading_deg: float) -> tuple:
@@ -390,7 +392,7 @@ def rot(rate_deg_per_min: float, talker: str = 'HE') -> str:
 
 def heading_of(yaw: float) -> float:
     """Return the NMEA heading [deg, clockwise from north] of a ROS yaw [rad] (enu_yaw inverse)."""
-    return (90.0 - math.degrees(yaw)) % 360.0
+    return math.degrees(heading_of_yaw(yaw)) % 360.0
 
 
 def rate_of_turn(r: float) -> float:

@@ -15,8 +15,9 @@ import math
 from pathlib import Path
 
 import numpy as np
+from ship_core.frames import yaw_from_quaternion
+from ship_sil.analysis.tracking import heading_errors, settling_time
 from ship_sil.bags.mcap_io import bag_metadata, BagError, read_messages
-from ship_sil.run.closed_loop import settling_time
 import yaml
 
 #: Topic suffixes a bag must have to be analysed, and those used when present.
@@ -63,12 +64,12 @@ class Run:
     @property
     def heading_error(self) -> np.ndarray:
         """Return the true |wrap(psi - psi_r)| [rad] (from the odometry without ground truth)."""
-        d = self.true_state[:, 2] - self.ref[:, 2]
-        return np.abs(np.remainder(d + np.pi, 2 * np.pi) - np.pi)
+        return heading_errors(self.true_state[:, 2], self.ref[:, 2])
 
 
-def _yaw(q) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+def yaw_of(q) -> float:
+    """Return the yaw of a geometry_msgs/Quaternion (ship_core.frames)."""
+    return yaw_from_quaternion(q.x, q.y, q.z, q.w)
 
 
 def load_run(bag: Path) -> Run:
@@ -97,7 +98,7 @@ def load_run(bag: Path) -> Run:
 
     def rows(msgs):
         return np.array([[o.pose.pose.position.x, o.pose.pose.position.y,
-                          _yaw(o.pose.pose.orientation), o.twist.twist.linear.x,
+                          yaw_of(o.pose.pose.orientation), o.twist.twist.linear.x,
                           o.twist.twist.linear.y, o.twist.twist.angular.z] for o in msgs])
 
     state = rows(odom[k] for k in keys)

@@ -17,6 +17,7 @@ from ship_planner.planner import Planner
 from ship_plant.environment import OdometrySensor
 from ship_plant.plant import Plant
 
+from ship_sil.analysis.tracking import heading_errors
 from ship_sil.scenario import Scenario
 
 
@@ -45,8 +46,7 @@ class Trajectory:
     @property
     def heading_error(self) -> np.ndarray:
         """Return the true |wrap(psi - psi_r)| [rad] at every step."""
-        d = self.state[:, 2] - self.ref[:, 3]
-        return np.abs(np.remainder(d + np.pi, 2 * np.pi) - np.pi)
+        return heading_errors(self.state[:, 2], self.ref[:, 3])
 
 
 def build(scenario: Scenario):
@@ -87,13 +87,3 @@ def simulate(scenario: Scenario, steps: int = None) -> Trajectory:
         planner.advance()
     t = np.arange(n) * scenario.period
     return Trajectory(t, state, ref, cmd, sat, diag, measured)
-
-
-def settling_time(t: np.ndarray, err: np.ndarray, threshold: float) -> float:
-    """Return the first time after which err stays below threshold (inf if never)."""
-    above = np.nonzero(err >= threshold)[0]
-    if len(above) == 0:
-        return float(t[0])
-    if above[-1] == len(err) - 1:
-        return float('inf')
-    return float(t[above[-1] + 1])

@@ -1,0 +1,111 @@
+"""The command line of ``python scripts/campaign.py SPEC`` (the spec: :mod:`.spec`)."""
+
+import argparse
+import json
+from pathlib import Path
+import signal
+import sys
+
+from ship_core.config import ConfigError
+from ship_sil.campaign.campaign import Campaign
+from ship_sil.campaign.engines import default_workers, interrupt_runs, Progress, run_dask
+from ship_sil.campaign.engines import run_local
+from ship_sil.campaign.runs import ROOT, STOP_FILE
+from ship_sil.campaign.spec import describe, expand, load_spec, SpecError
+
+
+def parse_args(argv):
+    """Parse campaign.py's arguments."""
+    p = argparse.ArgumentParser(prog='campaign.py', description='Run a campaign of SIL runs '
+                                '(grid or seeded random over scenario fields), locally or on a '
+                                'Dask cluster, and tabulate their metrics.')
+    p.add_argument('spec', type=Path, help='campaign spec (YAML); see docs/campaigns.md')
+    p.add_argument('--out', type=Path, help='campaign directory (default: '
+                   'campaigns/<name>/; an existing one of the same spec is resumed)')
+    p.add_argument('--workers', type=int, default=default_workers(),
+                   help=f'parallel runs (default {default_workers()}: one per two cores)')
+    p.add_argument('--cluster', metavar='ADDRESS|local',
+                   help='run on a Dask cluster: its scheduler address (tcp://host:8786), or '
+                        '"local" for a Dask cluster of --workers processes on this machine')
+    p.add_argument('--timeout', type=float, default=3600.0, metavar='S',
+                   help='fail a run that takes longer than S seconds (default 3600)')
+    p.add_argument('--in-process', action='store_true',
+                   help='run each SIL run with run_sil.py --in-process (every node in one '
+                        'process: 3-4x faster, same bags)')
+    p.add_argument('--retry-failed', action='store_true', help='run failed runs again')
+    p.add_argument('--overwrite', action='store_true', help='start the campaign afresh')
+    p.add_argument('--dry-run', action='store_true', help='list the runs and stop')
+    p.add_argument('--no-figures', action='store_true', help='skip the summary figures')
+    return p.parse_args(argv)
+
+
+def main(argv) -> int:
+    """Run a campaign and return the exit code.
+
+    0 when every run is finished (failed runs included), 2 for a bad spec or option (one
+    line), 130 when interrupted (run the same command again to resume).
+    """
+    args = parse_args(argv)
+    try:
+        if args.workers < 1:
+            raise SpecError(f'--workers: must be >= 1, got {args.workers}')
+        spec = load_spec(args.spec)
+        runs = expand(spec, args.spec.resolve().parent)
+        out = (args.out or ROOT / 'campaigns' / spec['name']).resolve()
+        campaign = Campaign(spec, runs, out)
+        if args.dry_run:
+            for r in runs:
+                print(f'{r["id"]}  {describe(r["overrides"])}')
+            return 0
+        campaign.prepare(args.overwrite)
+        (out / STOP_FILE).unlink(missing_ok=True)
+    except ConfigError as exc:
+        print(f'campaign: {exc}', file=sys.stderr)
+        return 2
+    pending = campaign.pending(args.retry_failed)
+    engine = f'Dask cluster {args.cluster}' if args.cluster else \
+        f'local pool of {args.workers} processes'
+    print(f'campaign {spec["name"]}: {len(runs)} runs, {len(runs) - len(pending)} already '
+          f'finished, {len(pending)} to run on a {engine}; results in {out}', flush=True)
+    progress = Progress(len(runs), len(runs) - len(pending))
+
+    def on_result(result):
+        if result['status'] != 'interrupted':
+            progress.update(result)
+            campaign.table()
+
+    tasks = [campaign.task(r, args.timeout, args.in_process) for r in pending]
+    stopping = []
+
+    def on_stop(signum, frame):
+        # Ctrl-C or SIGTERM: no exception in the middle of the engine; the stop file and
+        # SIGTERM to the runs make every outstanding task come back at once, interrupted.
+        if not stopping:
+            stopping.append(signum)
+            interrupt_runs(out)
+
+    signal.signal(signal.SIGINT, on_stop)  # (also when started with SIGINT ignored)
+    signal.signal(signal.SIGTERM, on_stop)
+    try:
+        if tasks and args.cluster:
+            run_dask(tasks, args.cluster, args.workers, on_result)
+        elif tasks:
+            run_local(tasks, args.workers, on_result)
+    except SpecError as exc:
+        print(f'campaign: {exc}', file=sys.stderr)
+        return 2
+    code = 130 if stopping else 0
+    if progress.tty:
+        print()
+    rows = campaign.table()
+    if not args.no_figures and rows:
+        from ship_sil.analysis.campaign_figures import campaign_figures
+        campaign_figures(campaign, rows)
+    counts = json.loads((out / 'summary.json').read_text())['verdicts']
+    print(f'campaign {spec["name"]}: {len(rows)}/{len(runs)} runs finished: '
+          + ', '.join(f'{n} {v}' for v, n in counts.items())
+          + f'; table {out / "results.csv"}', flush=True)
+    if code:
+        print(f'campaign: interrupted; run the same command again to resume '
+              f'({len(runs) - len(rows)} runs left)', file=sys.stderr)
+    return code

@@ -1,0 +1,121 @@
+"""One run of a campaign, executed by a worker (a local process or a Dask worker).
+
+Each run is written to ``runs/<id>/scenario.yaml`` and run as its own ``run_sil.py``
+process, which takes a ROS domain of its own; its bag stays in ``runs/<id>/bag``. The worker
+computes the run's metrics from the bag (:mod:`ship_sil.analysis.metrics`) and writes
+``runs/<id>/result.json`` atomically; a run that fails is recorded as failed with the reason
+and the campaign goes on. :func:`verdict` judges a result against the spec's bounds.
+"""
+
+import json
+import math
+import os
+from pathlib import Path
+import subprocess
+import sys
+import time
+
+ROOT = Path(__file__).resolve().parents[3]
+METRIC_COLUMNS = (
+    'position_settling_s', 'heading_settling_s', 'position_rms_m', 'position_max_m',
+    'heading_rms_rad', 'heading_max_rad', 'final_position_m', 'final_heading_rad',
+    'tau_u_rms_n', 'tau_r_rms_nm', 'time_in_saturation_s', 'position_max_first_third_m',
+    'position_max_last_third_m')
+VERDICTS = ('holds', 'degraded', 'lost', 'unstable', 'failed')
+STOP_FILE = '.interrupted'  # in the campaign directory while an interrupted campaign stops
+
+
+def run_one(task: dict) -> dict:
+    """Run one SIL run and write its result.json; return the result.
+
+    task: {'id', 'dir' (the run's directory), 'steady_after', 'bounds', 'lost_m',
+    'timeout'}; runs/<id>/scenario.yaml must exist. Never raises for a failed run.
+    """
+    run_dir = Path(task['dir'])
+    bag = run_dir / 'bag'
+    t0 = time.monotonic()
+    if (run_dir.parent.parent / STOP_FILE).exists():  # the campaign was interrupted
+        return {'id': task['id'], 'status': 'interrupted', 'reason': 'not started',
+                'metrics': {}, 'wall_s': 0.0}
+    cmd = [sys.executable, str(ROOT / 'scripts' / 'run_sil.py'), '--scenario',
+           str(run_dir / 'scenario.yaml'), '--out', str(bag), '--overwrite', '--log-dir',
+           str(run_dir / 'logs')] + ['--in-process'] * bool(task.get('in_process'))
+    result = {'id': task['id'], 'status': 'failed', 'reason': '', 'metrics': {}}
+    env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}  # a domain per run
+    try:
+        with open(run_dir / 'run.log', 'w') as log:
+            proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
+                                    cwd=ROOT, start_new_session=True)
+            (run_dir / 'pid').write_text(str(proc.pid))
+            if (run_dir.parent.parent / STOP_FILE).exists():  # interrupted while starting
+                proc.terminate()
+            try:
+                rc = proc.wait(timeout=task.get('timeout'))
+            except subprocess.TimeoutExpired:
+                proc.terminate()  # run_sil stops its nodes and finalises the bag
+                proc.wait(60)
+                rc = None
+        if rc == 0:
+            result.update(status='ok', metrics=_metrics(bag, task))
+        elif rc in (130, 143, -2, -15):
+            result.update(status='interrupted', reason=f'run_sil exited with {rc}')
+        else:
+            lines = (run_dir / 'run.log').read_text(errors='replace').strip().splitlines()
+            why = next((ln for ln in reversed(lines) if ln.startswith('run_sil: ')),
+                       lines[-1] if lines else 'no output')
+            result['reason'] = (f'timed out after {task["timeout"]:g} s' if rc is None
+                                else f'exit {rc}: {why}')[:300]
+    except Exception as exc:  # noqa: B902 - a campaign records every failure and goes on
+        result['reason'] = f'{type(exc).__name__}: {exc}'[:300]
+    finally:
+        (run_dir / 'pid').unlink(missing_ok=True)
+    result['wall_s'] = round(time.monotonic() - t0, 3)
+    if result['status'] != 'interrupted':
+        tmp = run_dir / 'result.json.tmp'
+        tmp.write_text(json.dumps(result, indent=1, sort_keys=True) + '\n')
+        tmp.replace(run_dir / 'result.json')
+    return result
+
+
+def _metrics(bag: Path, task: dict) -> dict:
+    import numpy as np
+    from ship_sil.analysis.metrics import load_run, metrics
+    run = load_run(bag)
+    m = metrics(run, task['bounds']['position_m'], task['bounds']['heading_rad'],
+                transient=task['steady_after'])
+    a, fin, ce = m['after_transient'], m['final'], m['control_effort']
+    err = run.position_error[run.t >= task['steady_after']]
+    third = max(1, len(err) // 3)
+    first, last = float(np.max(err[:third])), float(np.max(err[-third:]))
+    return {'position_settling_s': m['position_settling_s'],
+            'heading_settling_s': m['heading_settling_s'],
+            'position_rms_m': a['position_rms_m'], 'position_max_m': a['position_max_m'],
+            'heading_rms_rad': a['heading_rms_rad'], 'heading_max_rad': a['heading_max_rad'],
+            'final_position_m': fin['position_m'], 'final_heading_rad': fin['heading_rad'],
+            'tau_u_rms_n': ce['tau_u_rms_n'], 'tau_r_rms_nm': ce['tau_r_rms_nm'],
+            'time_in_saturation_s': ce['time_in_saturation_s'],
+            'position_max_first_third_m': first, 'position_max_last_third_m': last}
+
+
+def verdict(result: dict, spec: dict) -> str:
+    """Return holds / degraded / lost / unstable / failed for a run's result.
+
+    In the window after steady_after: holds: position and heading errors stay within the
+    bounds; unstable: the error grows beyond lost_m (its largest value in the last third of
+    the window exceeds lost_m and twice its largest value in the first third), or is not
+    finite; lost: the error does not grow but exceeds lost_m (by default 2.5 m, the paper's
+    initial offset: the loop holds the ship farther from the path than where it started);
+    degraded: below lost_m, but not within the bounds. (Growth alone is no verdict: under
+    gusts a small error can double between the thirds of a window and still be small.)
+    """
+    if result['status'] != 'ok':
+        return 'failed'
+    m = result['metrics']
+    pos, head = m['position_max_m'], m['heading_max_rad']
+    first, last = m['position_max_first_third_m'], m['position_max_last_third_m']
+    if not all(math.isfinite(v) for v in (pos, head, first, last)) or \
+            (last > spec['lost_m'] and last > 2.0 * first):
+        return 'unstable'
+    if pos < spec['bounds']['position_m'] and head < spec['bounds']['heading_rad']:
+        return 'holds'
+    return 'lost' if pos > spec['lost_m'] else 'degraded'

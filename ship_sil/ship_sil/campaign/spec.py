@@ -1,0 +1,154 @@
+"""Campaign specs: a base scenario, a grid and seeded random draws of its fields, bounds.
+
+A spec is YAML::
+
+    name: robustness               # campaign name (letters, digits, - and _)
+    scenario: paper                # built-in, YAML file, or a mapping (may use base:)
+    grid:                          # optional: every combination of these values
+      gains.k: [0.015, 0.03, 0.06]
+    random:                        # optional: n seeded draws (per grid point)
+      n: 100
+      seed: 1
+      fields:
+        disturbance.current.speed: {uniform: [0.0, 0.1]}
+        mismatch.m11: {uniform: [-20, 20]}
+        gains.derivative: {choice: [exact, printed]}
+    steady_after: 100              # start of the window the verdict judges [s]
+    bounds: {position_m: 0.1, heading_rad: 0.05}
+    lost_m: 2.5                    # a bounded error beyond this: the path is lost [m]
+
+:func:`load_spec` validates it (one :class:`SpecError` naming the key and the fix) and
+:func:`expand` turns it into the list of runs: run i gets the base scenario with its
+overrides and ``seed = scenario seed + i`` (every random process of the run).
+"""
+
+import itertools
+import json
+import math
+from pathlib import Path
+import random
+
+from ship_core.config import ConfigError
+import yaml
+
+DISTRIBUTIONS = ('uniform', 'loguniform', 'normal', 'choice')
+
+
+class SpecError(ConfigError):
+    """A bad campaign spec or option; the message names the key and the fix."""
+
+
+def _set(data: dict, dotted: str, value) -> None:
+    from ship_sil.scenario import set_field
+    try:
+        set_field(data, dotted, value)
+    except ConfigError as exc:
+        raise SpecError(str(exc)) from None
+
+
+def _draw(rng: random.Random, field: str, dist):
+    if not isinstance(dist, dict) or len(dist) != 1 or next(iter(dist)) not in DISTRIBUTIONS:
+        raise SpecError(f'random.fields.{field}: expected one of {{uniform: [lo, hi]}}, '
+                        f'{{loguniform: [lo, hi]}}, {{normal: [mean, sd]}}, {{choice: [...]}}')
+    kind, args = next(iter(dist.items()))
+    if kind == 'choice':
+        if not isinstance(args, list) or not args:
+            raise SpecError(f'random.fields.{field}.choice: expected a non-empty list')
+        return args[rng.randrange(len(args))]
+    if not (isinstance(args, list) and len(args) == 2
+            and all(isinstance(a, (int, float)) for a in args)):
+        raise SpecError(f'random.fields.{field}.{kind}: expected two numbers')
+    a, b = float(args[0]), float(args[1])
+    if kind == 'uniform':
+        return a + (b - a) * rng.random()
+    if kind == 'loguniform':
+        if not 0 < a < b:
+            raise SpecError(f'random.fields.{field}.loguniform: needs 0 < lo < hi')
+        return math.exp(math.log(a) + (math.log(b) - math.log(a)) * rng.random())
+    return rng.gauss(a, b)
+
+
+def load_spec(path: Path) -> dict:
+    """Read and check a campaign spec; return it with defaults filled in."""
+    try:
+        spec = yaml.safe_load(Path(path).read_text())
+    except OSError as exc:
+        raise SpecError(f'{path}: cannot read the campaign spec ({exc.strerror})') from None
+    except yaml.YAMLError:
+        raise SpecError(f'{path}: not valid YAML') from None
+    if not isinstance(spec, dict):
+        raise SpecError(f'{path}: expected a mapping with name, scenario, grid and/or random')
+    known = {'name', 'scenario', 'grid', 'random', 'steady_after', 'bounds', 'lost_m'}
+    unknown = sorted(set(spec) - known)
+    if unknown:
+        raise SpecError(f'{path}: {unknown[0]}: unknown key; allowed: {", ".join(sorted(known))}')
+    spec.setdefault('name', Path(path).stem)
+    spec.setdefault('scenario', 'paper')
+    spec.setdefault('grid', {})
+    spec.setdefault('random', None)
+    spec.setdefault('steady_after', 100.0)
+    spec.setdefault('bounds', {})
+    spec['bounds'] = {'position_m': 0.1, 'heading_rad': 0.05, **spec['bounds']}
+    spec.setdefault('lost_m', 2.5)
+    name = str(spec['name'])
+    if not name or not all(c.isalnum() or c in '-_' for c in name):
+        raise SpecError(f'name: use letters, digits, "-" and "_" only, got {name!r}')
+    if not isinstance(spec['grid'], dict) or not all(
+            isinstance(v, list) and v for v in spec['grid'].values()):
+        raise SpecError('grid: expected a mapping of scenario fields to non-empty lists')
+    r = spec['random']
+    if r is not None and (not isinstance(r, dict) or not isinstance(r.get('n'), int)
+                          or r['n'] < 1 or not isinstance(r.get('fields', {}), dict)):
+        raise SpecError('random: expected {n: <int >= 1>, seed: <int>, fields: {...}}')
+    return spec
+
+
+def base_scenario(spec: dict, spec_dir: Path) -> dict:
+    """Return the spec's base scenario as plain data."""
+    from ship_sil.scenario import load_scenario, scenario_from_dict
+    s = spec['scenario']
+    if isinstance(s, dict):
+        return scenario_from_dict(s, 'scenario.').to_dict()
+    if s not in ('paper', 'paper_drag', 'paper_short') and not Path(s).is_absolute():
+        s = str(spec_dir / s)
+    return load_scenario(s).to_dict()
+
+
+def expand(spec: dict, spec_dir: Path) -> list:
+    """Return the runs of a spec: [{'id', 'overrides', 'scenario' (plain data)}].
+
+    Every run's scenario is validated here, so a bad value stops the campaign before any run.
+    """
+    from ship_sil.scenario import scenario_from_dict
+    base = base_scenario(spec, spec_dir)
+    grid_fields = list(spec['grid'])
+    points = [dict(zip(grid_fields, values))
+              for values in itertools.product(*spec['grid'].values())] or [{}]
+    r = spec['random']
+    draws = [{}]
+    if r is not None:
+        rng = random.Random(r.get('seed', 0))
+        fields = r.get('fields', {})
+        draws = [{f: _draw(rng, f, d) for f, d in fields.items()} for _ in range(r['n'])]
+    runs = []
+    for point in points:
+        for draw in draws:
+            i = len(runs)
+            overrides = {**point, **draw}
+            data = json.loads(json.dumps(base))
+            for field, value in overrides.items():
+                _set(data, field, value)
+            data['seed'] = int(base.get('seed', 0)) + i
+            data['name'] = f'{spec["name"]}_{i:04d}'
+            try:
+                scenario = scenario_from_dict(data)
+            except ConfigError as exc:
+                raise SpecError(f'run {i} ({describe(overrides)}): {exc}') from None
+            runs.append({'id': f'{i:04d}', 'overrides': overrides,
+                         'scenario': scenario.to_dict()})
+    return runs
+
+
+def describe(overrides: dict) -> str:
+    return ', '.join(f'{k}={v:.4g}' if isinstance(v, float) else f'{k}={v}'
+                     for k, v in overrides.items()) or 'base scenario'
