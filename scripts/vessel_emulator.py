@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Run the vessel emulator (a ship behind NMEA 0183 over UDP): python scripts/vessel_emulator.py.
 
---help lists the options; see ship_vessel_driver/ship_vessel_driver/emulator.py.
+--help lists the options; see ship_sil/ship_sil/vessel/emulator.py.
 """
 
 from pathlib import Path

@@ -10,13 +10,11 @@ Start-up (lockstep and realtime): once its /clock reader has matched the plant a
 reader nodes of ``ready_nodes`` (controller, recorder) have said on ``sil/ready`` that their
 readers have matched their writers, the planner publishes its first window, waits until
 every reader has acknowledged it, and only then says so itself; the plant sends sample 0
-only when every reader node has (see ship_plant.ros_interface, Start-up). So reference 0 is
+only when every reader node has (see ship_ros_common.startup). So reference 0 is
 in the controller before odometry 0 exists, in realtime as in lockstep. Nothing else moves
 the planner on: with both ends of every link matched before the first sample, a
-RELIABLE, KEEP_ALL /clock loses nothing. (An earlier wall-clock liveness check, which
-published further ahead after 0.5 s of /clock silence, was removed: it fired while slow
-discovery still held the handshake, finished short runs early, and took the planner's
-endpoints away from readers that had not matched them yet.)
+RELIABLE, KEEP_ALL /clock loses nothing, and the planner needs no wall-clock liveness check
+of its own.
 
 In ``external`` mode (a real or emulated vessel, no /clock, the node clock is the wall clock)
 the reference starts when the vessel does: the planner waits up to ``odom_timeout`` for the

@@ -117,7 +117,7 @@ class PlantNode(Node):
         The plant's writers must count their subscribers (writer side), its command reader
         must have matched the controller, and every reader node named in ``ready_nodes``
         must have said on ``sil/ready`` that its readers have matched their writers
-        (ship_plant.ros_interface, Start-up). Then no sample of the run can be dropped by a
+        (ship_ros_common.startup). Then no sample of the run can be dropped by a
         reader that does not know its writer yet.
         """
         gates = [(self.pub_odom, self.gates[0]), (self.pub_clock, self.gates[1])]
@@ -139,8 +139,8 @@ class PlantNode(Node):
 
         Odometry goes first: it is the only one of the three on the critical path (the
         controller answers it; /clock and truth only go to the planner and the recorder).
-        Publishing /clock first had the controller wait for /clock's sends: 1.48 against
-        1.36 ms per lockstep step, measured in 3 alternating pairs of 90 s runs. A node on
+        Publishing /clock first would have the controller wait for /clock's sends
+        (docs/benchmarks.md). A node on
         sim time may so see odometry stamped t_k while its clock still says t_k-1: the
         realtime controller's watchdog then takes odometry to be one period older than it
         is, which its stale_timeout (25 periods at 50 Hz) does not notice.

@@ -3,8 +3,8 @@
 Every lockstep step is one round trip: the plant's odometry to the controller, the
 controller's command back, with the reference, the diagnostics and /clock beside it. rclpy
 turns a received message into a tree of Python objects (Odometry: 11 of them and two numpy
-arrays, 37 us here) and a published one back into C structs, which was most of what the
-nodes did per step besides waiting. The nodes therefore publish and take these types as
+arrays) and a published one back into C structs, the largest cost of a node's step besides
+waiting (docs/benchmarks.md). The nodes therefore publish and take these types as
 serialized CDR (rclpy's ``raw`` subscriptions, ``publish(bytes)``), encoded and decoded here
 with :mod:`struct`. The bytes are those of ``rclpy.serialization.serialize_message``
 (test_cdr.py checks it for random values and frame ids), except that padding is zero where

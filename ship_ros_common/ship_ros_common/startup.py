@@ -61,9 +61,8 @@ class ReadySignal:
     announced to the other processes only with the next discovery heartbeat). The word is
     repeated every ``repeat`` seconds of steady time until the node sees that the plant has
     started (:meth:`stop`, at its first /clock or odometry): the plant's reader may not have
-    matched this writer yet when the word is first sent, and measured here, even
-    TRANSIENT_LOCAL did not always deliver such a sample (in about 1 run in 6, none came
-    within 20 s).
+    matched this writer yet when the word is first sent, and even TRANSIENT_LOCAL does not
+    always deliver such a sample to a reader that matches late (docs/reliability.md).
     """
 
     def __init__(self, node, repeat: float = 0.1):

@@ -67,7 +67,7 @@ class RecorderNode(Node):
                                                 'stored in the bag (scenario, revision, ...)'))
         self.writer = BagWriter(output, self.custom)
         # With a simulated plant, sample 0 waits until this recorder's readers have matched
-        # their writers (ship_plant.ros_interface, Start-up), so it misses nothing.
+        # their writers (ship_ros_common.startup), so it misses nothing.
         self.ready = ReadySignal(self) if declare_simple(
             self, 'announce_ready', False, 'say on sil/ready when every subscription has '
             'matched its publisher') else None

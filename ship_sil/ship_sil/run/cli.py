@@ -51,7 +51,7 @@ def parse_args(argv):
                    help='external vessel: how long to wait for its odometry (default 30 s)')
     p.add_argument('--in-process', action='store_true',
                    help='lockstep only: run every node in one process and one executor '
-                        '(faster; same bag payloads; see README, Benchmarks)')
+                        '(faster; same bag payloads; see docs/benchmarks.md)')
     p.add_argument('--no-record', action='store_true', help='do not record a bag')
     p.add_argument('--namespace', default='/ship', help='ROS namespace of the run (/ship)')
     p.add_argument('--log-level', default='info', choices=LOG_LEVELS,

@@ -1,24 +1,21 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
-  Fast DDS defaults for SIL runs and tests (ship_sil.isolation.isolated_env sets
+  Fast DDS defaults for SIL runs and tests (ship_sil.run.isolation.isolated_env sets
   FASTRTPS_DEFAULT_PROFILES_FILE to this file unless the user has set it). Everything not
   set here stays at the RMW's defaults.
 
   Participant, leaseAnnouncement: a participant re-announces itself every 0.25 s instead of
   every 3 s. A participant that missed another's initial burst of announcements otherwise
-  learns of it only at that one's next periodic announcement: measured here, 4 processes
-  started 0.4 s apart matched their endpoints up to 3.8 s after start with the default and
-  within 2.2 s with this profile. The start-up handshake (ship_plant.ros_interface) waits for
+  learns of it only at that one's next periodic announcement (docs/benchmarks.md). The
+  start-up handshake (ship_ros_common.startup) waits for
   that, so it is bring-up time.
 
   Data writer, heartbeatPeriod: a reliable writer asks its readers to acknowledge every
   50 ms instead of every 3 s. A reader acknowledges only when asked, so waiting for the
   acknowledgement of what was sent (rclpy's wait_for_all_acked: the planner's first window,
-  every node's last samples) took up to one heartbeat period: measured, 2.5-3.0 s for 50
-  messages to one reader with the default, 0.055 s with this profile; in a 20 s lockstep run
-  bring-up plus shut-down went from about 6 s to about 1.5 s. It costs a few heartbeats per
-  writer and second, against thousands of messages; no change in the step time was
-  measurable (3 alternating pairs of in-process runs, within the machine's noise).
+  every node's last samples) takes up to one heartbeat period. It costs a few heartbeats per
+  writer and second, against thousands of messages (docs/benchmarks.md has the
+  measurements).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>

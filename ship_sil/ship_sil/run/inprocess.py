@@ -3,7 +3,7 @@
 ``python -m ship_sil.run.inprocess --ros-args -r __ns:=/ship --params-file FILE`` builds the
 nodes whose names FILE has parameters for (``/**/plant``, ``/**/planner``,
 ``/**/controller``, ``/**/recorder``; ship_sil.run.launch writes it) in one rclpy context, adds
-them to one executor, plays the start-up handshake (ship_plant.ros_interface) in its order,
+them to one executor, plays the start-up handshake (ship_ros_common.startup) in its order,
 and spins until the plant, the planner and the controller are done. It then finishes each
 of them (last samples acknowledged), takes what the recorder still has queued, and closes
 the bag. run_sil.py starts it for ``--in-process``; lockstep only.
@@ -19,7 +19,7 @@ driver, or a controller under test in its own process, needs the process-per-nod
 
 Stdout speaks the recorder's protocol (ship_sil.bags.recorder): ``{"ready": true}`` once the
 nodes are built, a progress line about twice a second and the final report. Exit codes are
-those of ship_plant.ros_interface.run_node: 0 done, 2 bad parameter, 1 start-up timeout or
+those of ship_ros_common.runner.run_node: 0 done, 2 bad parameter, 1 start-up timeout or
 failed run, 130 on SIGINT or SIGTERM (the bag is finalised with what was recorded).
 """
 

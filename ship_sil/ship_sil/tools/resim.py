@@ -95,7 +95,7 @@ class Driver(Node):
             self.create_subscription(ControllerDiagnostics, TOPIC_DIAGNOSTICS,
                                      lambda m: self._got(TOPIC_DIAGNOSTICS, m), QOS_DATA,
                                      raw=True)]
-        # The plant's side of the start-up handshake (ship_plant.ros_interface, Start-up):
+        # The plant's side of the start-up handshake (ship_ros_common.startup):
         # nothing is sent before the controller's readers have matched this driver.
         self.ready = ReadyGate(self, ['controller'])
 

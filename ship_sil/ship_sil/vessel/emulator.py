@@ -11,7 +11,7 @@ No ROS. It plays the part of a real vessel with a GNSS compass and a thruster co
 * it applies the newest ``$PSHPC`` surge/yaw command it receives, and zero thrust when none
   has come for ``command_timeout`` (the vessel's own safe state).
 
-Run it with ``python scripts/vessel_emulator.py`` (or ``ros2 run ship_vessel_driver
+Run it with ``python scripts/vessel_emulator.py`` (or ``ros2 run ship_sil
 vessel_emulator``); ``--help`` lists the options. It prints one JSON line when it stops, with
 its counters and the last command applied.
 

@@ -1,0 +1,84 @@
+"""Analyse a bag of run_sil.py: metrics.json and the paper's figures; compare two runs.
+
+Usage: python scripts/analyze_bag.py BAG [--out DIR] [--compare BAG2]
+                                     [--position-threshold M] [--heading-threshold RAD]
+                                     [--transient S] [--zoom S]
+
+Writes DIR/metrics.json (settling times, errors after the transient, final errors, control
+effort, message rates and gaps per topic, the scenario stored in the bag) and PNG figures in
+the layout of the paper's Figs. 3-12 (default DIR: BAG/analysis). With --compare, also the
+second run's metrics, overlaid figures (compare_*.png) and compare.json, and prints a table of
+metric differences. Reads the bag with pure-Python libraries; needs no ROS.
+"""
+
+import argparse
+import json
+import math
+from pathlib import Path
+import sys
+
+from ship_sil.analysis.metrics import compare, load_run, metrics
+from ship_sil.bags.mcap_io import BagError
+
+
+def _clean(x):
+    """Return x with inf/NaN replaced by None, so that the JSON is standard."""
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def main(argv=None) -> int:
+    """Analyse the bag of the command line; return the exit code (2: bad input, one line)."""
+    from ship_sil.analysis.figures import figures
+    p = argparse.ArgumentParser(prog='analyze_bag.py', description=__doc__.splitlines()[0])
+    p.add_argument('bag', type=Path)
+    p.add_argument('--out', type=Path, help='output directory (default: BAG/analysis)')
+    p.add_argument('--compare', type=Path, metavar='BAG2', help='a second run to compare')
+    p.add_argument('--position-threshold', type=float, default=0.1, metavar='M')
+    p.add_argument('--heading-threshold', type=float, default=0.05, metavar='RAD')
+    p.add_argument('--transient', type=float, metavar='S',
+                   help='start of the after-transient window (default: the settling time)')
+    p.add_argument('--zoom', type=float, default=70.0, metavar='S',
+                   help='length of the zoomed panels (default 70 s, as in the paper)')
+    args = p.parse_args(argv)
+    for name in ('position_threshold', 'heading_threshold', 'zoom'):
+        if not getattr(args, name) > 0:
+            print(f'analyze_bag: --{name.replace("_", "-")} must be positive', file=sys.stderr)
+            return 2
+    out = args.out or args.bag / 'analysis'
+    try:
+        runs = [load_run(args.bag)] + ([load_run(args.compare)] if args.compare else [])
+    except BagError as exc:
+        print(f'analyze_bag: {exc}', file=sys.stderr)
+        return 2
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        print(f'analyze_bag: cannot create {out}: {exc.strerror}', file=sys.stderr)
+        return 2
+    ms = [metrics(r, args.position_threshold, args.heading_threshold, args.transient)
+          for r in runs]
+    (out / 'metrics.json').write_text(json.dumps(_clean(ms[0]), indent=2) + '\n')
+    paths = figures(runs[:1], out, args.zoom)
+    m = ms[0]
+    print(f'analyze_bag: {args.bag}: position error < {args.position_threshold:g} m from '
+          f't = {m["position_settling_s"]:.2f} s, heading error < {args.heading_threshold:g} '
+          f'rad from t = {m["heading_settling_s"]:.2f} s; final {m["final"]["position_m"]:.3g} '
+          f'm, {m["final"]["heading_rad"]:.3g} rad')
+    if args.compare:
+        (out / 'metrics_compare.json').write_text(json.dumps(_clean(ms[1]), indent=2) + '\n')
+        rows = compare(ms[0], ms[1])
+        (out / 'compare.json').write_text(json.dumps(_clean(
+            [{'metric': k, 'a': a, 'b': b, 'b_minus_a': d} for k, a, b, d in rows]),
+            indent=2) + '\n')
+        paths += figures(runs, out, args.zoom, prefix='compare_')
+        print(f'\n{"metric":<44}{"a":>14}{"b":>14}{"b - a":>14}')
+        for k, a, b, d in rows:
+            print(f'{k:<44}{a:14.6g}{b:14.6g}{d:14.6g}')
+    print(f'analyze_bag: wrote {out / "metrics.json"} and {len(paths)} figures in {out}')
+    return 0
