@@ -82,7 +82,8 @@ def test_colcon_installs_every_package(workspace):
     assert (site_of(workspace) / 'ship_interfaces' / 'msg' / '_reference_state.py').exists()
     assert (site_of(workspace) / 'ship_sil' / 'run' / 'fastdds_profile.xml').exists()
     for pkg, node in (('ship_plant', 'plant'), ('ship_planner', 'planner'),
-                      ('ship_controller', 'controller'), ('ship_vessel_driver', 'nmea_driver')):
+                      ('ship_controller', 'controller'), ('ship_vessel_driver', 'nmea_driver'),
+                      ('ship_sil', 'recorder')):
         assert (workspace / 'share' / pkg / 'config' / f'{node}.yaml').exists(), pkg
 
 

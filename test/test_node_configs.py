@@ -18,6 +18,7 @@ CONFIGS = (
     ('ship_controller', 'controller', 'ship_controller.controller_node', 'ControllerNode'),
     ('ship_vessel_driver', 'nmea_driver', 'ship_vessel_driver.nmea_driver_node',
      'NmeaDriverNode'),
+    ('ship_sil', 'recorder', 'ship_sil.bags.recorder', 'RecorderNode'),
 )
 #: Parameters that rclpy declares on every node by itself.
 RCLPY_OWN = {'use_sim_time', 'start_type_description_service'}
@@ -34,7 +35,7 @@ def flatten(tree: dict, prefix: str = '') -> dict:
 
 
 @pytest.mark.parametrize('pkg,name,module,cls', CONFIGS)
-def test_config_file_is_the_nodes_own(pkg, name, module, cls):
+def test_config_file_is_the_nodes_own(pkg, name, module, cls, tmp_path):
     import importlib
 
     import rclpy
@@ -43,7 +44,10 @@ def test_config_file_is_the_nodes_own(pkg, name, module, cls):
     data = yaml.safe_load(path.read_text())
     assert list(data) == [f'/**/{name}'], list(data)
     in_file = flatten(data[f'/**/{name}']['ros__parameters'])
-    rclpy.init(args=['--ros-args', '--params-file', str(path)])
+    # The recorder's bag directory is the one value a user must give (-p output:=DIR).
+    given = {'output': str(tmp_path / 'bag')} if name == 'recorder' else {}
+    rclpy.init(args=['--ros-args', '--params-file', str(path),
+                     *sum((['-p', f'{k}:={v}'] for k, v in given.items()), [])])
     try:
         node = getattr(importlib.import_module(module), cls)()
         declare_runner_parameters(node)
@@ -51,12 +55,14 @@ def test_config_file_is_the_nodes_own(pkg, name, module, cls):
         assert set(in_file) == declared, (f'{path.name}: not declared by the node '
                                           f'{sorted(set(in_file) - declared)}, missing '
                                           f'{sorted(declared - set(in_file))}')
-        for key, value in in_file.items():
+        for key, value in {**in_file, **given}.items():
             assert node.get_parameter(key).value == value, key
         text = path.read_text()
         for key in in_file:
             description = node.describe_parameters([key])[0].description
             assert f'# {description}' in text, (key, description)
+        if name == 'recorder':
+            node.writer.close()
         node.destroy_node()
     finally:
         rclpy.try_shutdown()

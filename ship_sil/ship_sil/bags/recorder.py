@@ -28,6 +28,7 @@ import rclpy
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
+from ship_core.config import ConfigError
 from ship_ros_common.parameters import declare_simple
 from ship_ros_common.runner import declare_runner_parameters, make_executor
 from ship_ros_common.startup import ReadySignal
@@ -59,10 +60,15 @@ class RecorderNode(Node):
 
     def __init__(self):
         super().__init__('recorder')
+        from rcl_interfaces.msg import ParameterDescriptor
         from rclpy.parameter import Parameter
-        self.declare_parameter('topics', Parameter.Type.STRING_ARRAY)
+        self.declare_parameter('topics', Parameter.Type.STRING_ARRAY, ParameterDescriptor(
+            name='topics', read_only=True, description="topics to record, each as "
+            "'name|package/msg/Type' (relative names resolve in the node's namespace)"))
         topics = self.get_parameter('topics').value
-        output = declare_simple(self, 'output', '', 'bag directory to create')
+        output = declare_simple(self, 'output', '', 'bag directory to create (required)')
+        if not output:
+            raise ConfigError('output: no bag directory given; add -p output:=DIR')
         self.custom = json.loads(declare_simple(self, 'custom_data', '{}', 'JSON object '
                                                 'stored in the bag (scenario, revision, ...)'))
         self.writer = BagWriter(output, self.custom)
@@ -189,6 +195,9 @@ def main(args=None) -> int:
         node.drain(executor)
         print(json.dumps(node.close()), flush=True)
         return 0
+    except ConfigError as exc:
+        print(f'recorder: bad parameter: {exc}', file=sys.stderr)
+        return 2
     except Exception as exc:  # noqa: B902 - report one line, keep the bag closable
         print(f'recorder: {type(exc).__name__}: {exc}', file=sys.stderr)
         return 1

@@ -1,0 +1,26 @@
+# The recorder of a vessel run (the topics of docs/vessel_interface.md) into an MCAP
+# bag; give the bag directory with -p output:=DIR. run_sil.py writes the parameters
+# of every SIL run itself.
+#
+# Use: lib/ship_sil/recorder --ros-args -r __ns:=/ship \
+#          --params-file share/ship_sil/config/recorder.yaml   (paths in the install space)
+# Every parameter is read-only; units are in brackets.
+/**/recorder:
+  ros__parameters:
+    # say on sil/ready when every subscription has matched its publisher
+    announce_ready: false
+    # JSON object stored in the bag (scenario, revision, ...)
+    custom_data: '{}'
+    # rclpy executor that spins the node; one of events, single
+    executor: events
+    # bag directory to create (required)
+    output: ''
+    # measurement aid: write a cProfile of the spin loop into this directory; empty: none
+    profile_dir: ''
+    # topics to record, each as 'name|package/msg/Type' (relative names resolve in the node's namespace)
+    topics:
+    - odom|nav_msgs/msg/Odometry
+    - reference|ship_interfaces/msg/ReferenceState
+    - cmd_wrench|geometry_msgs/msg/WrenchStamped
+    - controller/diagnostics|ship_interfaces/msg/ControllerDiagnostics
+    - nmea/status|diagnostic_msgs/msg/DiagnosticArray
