@@ -18,6 +18,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _env  # noqa: E402
 
 if __name__ == '__main__':
+    if len(sys.argv) > 1 and sys.argv[1] in ('-h', '--help'):
+        print('usage: dask_cluster.py scheduler|worker [ADDRESS] [dask options]\n')
+        print(__doc__.strip())
+        sys.exit(0)
     _env.ensure()
     role, args = (sys.argv[1] if len(sys.argv) > 1 else ''), sys.argv[2:]
     if role == 'scheduler':

@@ -9,6 +9,7 @@
 
   <exec_depend>ship_core</exec_depend>
   <exec_depend>ship_interfaces</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>

@@ -4,9 +4,9 @@ import random
 import re
 
 from conftest import ROOT
-from ship_controller.pairing import (LockstepPairing, MAX_WAITING, OK, RealtimePairing,
-                                     STALE_ODOMETRY, STALE_REFERENCE, STALE_WHAT, Watchdog,
-                                     ZeroCommand)
+from ship_controller.pairing import (LAW_FAILED, LockstepPairing, MAX_WAITING, OK,
+                                     RealtimePairing, REFUSED_ODOMETRY, STALE_ODOMETRY,
+                                     STALE_REFERENCE, STALE_WHAT, Watchdog, ZeroCommand)
 
 MS = 1_000_000  # [ns]
 STALE = 500 * MS  # the node's default stale_timeout, 0.5 s
@@ -24,7 +24,8 @@ def test_statuses_are_those_of_controller_diagnostics():
     text = (ROOT / 'ship_interfaces' / 'msg' / 'ControllerDiagnostics.msg').read_text()
     msg = {m[1]: int(m[2]) for m in re.finditer(r'^uint8 STATUS_(\w+)=(\d+)', text, re.M)}
     assert msg == {'OK': OK, 'STALE_ODOMETRY': STALE_ODOMETRY,
-                   'STALE_REFERENCE': STALE_REFERENCE}
+                   'STALE_REFERENCE': STALE_REFERENCE, 'REFUSED_ODOMETRY': REFUSED_ODOMETRY,
+                   'LAW_FAILED': LAW_FAILED}
     assert STALE_WHAT == {STALE_ODOMETRY: 'odometry', STALE_REFERENCE: 'reference'}
 
 

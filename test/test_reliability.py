@@ -251,8 +251,11 @@ def test_controller_refuses_garbage_and_never_publishes_it(tmp_path):
         proc.wait(30)
         rclpy.shutdown(context=ctx)
         release_domain(domain)
-    # Steps 1, 2, 4 have impossible odometry, step 3 an impossible reference: no command.
-    assert sorted(cmds) == [0, 5 * 20_000_000]
+    # Steps 1, 2, 4: impossible odometry, answered at once with zero thrust (the lockstep
+    # rule: one command per sample); step 3: an impossible reference, so its odometry waits
+    # and gets no command.
+    assert sorted(cmds) == [k * 20_000_000 for k in (0, 1, 2, 4, 5)]
+    assert all(cmds[k * 20_000_000] == (0.0, 0.0) for k in (1, 2, 4))
     assert all(math.isfinite(v) for c in cmds.values() for v in c)
     text = log.read_text()
     assert 'rejected odometry' in text and 'rejected a reference' in text

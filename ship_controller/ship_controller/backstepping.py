@@ -45,18 +45,26 @@ Deviations from the printed paper (``derivative='printed'`` keeps the printed la
   stability bound, not the law.
 * (63)-(64): ``V4' <= v V4 + mu`` lacks the minus sign; with V4' <= -2 v V4 + mu the bound
   (64) V4(t) <= V4(0) exp(-2 v t) + mu / (2 v) follows.
+
+What goes to the actuators (:meth:`BacksteppingController.safe_compute`): the law's command,
+or zero thrust when the law gave none that is usable: an arithmetic error inside it
+(overflow, math domain error, division by zero; :data:`LAW_RAISED`) or a command that is not
+finite or beyond ship_core.limits.MAX_EFFORT (:data:`UNSAFE_COMMAND`).
 """
 
 from dataclasses import dataclass
 import math
-from typing import NamedTuple
+from typing import NamedTuple, Optional
 
 from ship_core.config import param, validate
 from ship_core.frames import wrap_angle
-from ship_core.limits import ActuatorLimits
+from ship_core.limits import ActuatorLimits, implausible_command, plausible_command
 from ship_core.model import accelerations, inverse_dynamics, ShipParams
 
 DERIVATIVES = ('exact', 'printed')
+#: Why the law gave no usable command (the names the controller node counts them by).
+LAW_RAISED = 'law_failed'  # an arithmetic error inside the law
+UNSAFE_COMMAND = 'unsafe_command'  # a command not finite or beyond MAX_EFFORT
 
 
 @dataclass(frozen=True)
@@ -103,6 +111,19 @@ class Command(NamedTuple):
     tau_r: float  # yaw moment after limits [N m]
     saturated: bool
     diag: Diagnostics
+
+
+class Outcome(NamedTuple):
+    """What safe_compute gives: the command to send, and why it is zero thrust if it is."""
+
+    command: Command
+    failure: Optional[str]  # None: the law's own command; else LAW_RAISED or UNSAFE_COMMAND
+    why: str  # the failure in words ('' for none)
+
+
+_NAN = float('nan')
+#: Zero thrust for a pair the law raised on: nothing was computed (NaN), tau zero.
+ZERO_COMMAND = Command(0.0, 0.0, False, Diagnostics(*(_NAN,) * 13, 0.0, 0.0))
 
 
 def lyapunov_v4(x_e, y_e, psi_e, z_u, z_v, z_r) -> float:
@@ -170,3 +191,20 @@ class BacksteppingController:
         diag = Diagnostics(x_e, y_e, psi_e, z_u, z_v, z_r, v4, a_u, a_v, a_r,
                            a_u_d, a_v_d, a_r_d, tau_u, tau_r)
         return Command(tau_u_out, tau_r_out, saturated, diag)
+
+    def safe_compute(self, x, y, psi, u, v, r, ref) -> Outcome:
+        """Return the command to send for the state and reference: compute()'s, if usable.
+
+        Zero thrust instead when compute() raises an arithmetic error (ZERO_COMMAND: nothing
+        computed; failure LAW_RAISED) or its command is not finite or beyond MAX_EFFORT (its
+        diagnostics kept; failure UNSAFE_COMMAND).
+        """
+        try:
+            c = self.compute(x, y, psi, u, v, r, ref)
+        except (ArithmeticError, ValueError) as exc:  # overflow, math domain error, 1 / 0
+            return Outcome(ZERO_COMMAND, LAW_RAISED, f'{type(exc).__name__}: {exc}')
+        if plausible_command(c.tau_u, c.tau_r):
+            return Outcome(c, None, '')
+        return Outcome(c._replace(tau_u=0.0, tau_r=0.0), UNSAFE_COMMAND,
+                       f'the law gave ({c.tau_u}, {c.tau_r}): '
+                       f'{implausible_command(c.tau_u, c.tau_r)}')

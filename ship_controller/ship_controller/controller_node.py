@@ -11,10 +11,19 @@ than ``stale_timeout`` (``realtime`` and ``external``) are decided by the ROS-fr
 :mod:`ship_controller.pairing`, whose documentation gives their rules; this node logs what
 they report and publishes the commands.
 
-Odometry or references that are not finite or not physically possible
-(ship_core.limits.plausible_state, ship_core.reference.plausible_reference) are rejected
-(counted, logged throttled) and produce no command; a command the law makes non-finite is
-replaced by zero thrust.
+Every odometry sample with a readable stamp gets exactly one command stamped like it in
+lockstep (the plant waits for it). A sample that is not finite or not physically possible
+(ship_core.limits.plausible_state) is refused (counted as ``refused_odometry``, logged
+throttled, naming the bad variable): in lockstep it is answered at once with zero thrust and
+diagnostics status ``STATUS_REFUSED_ODOMETRY``, in realtime and external it gets no command
+(ship_controller.pairing). A payload that cannot be decoded at all has no stamp to answer: it
+is counted as ``rejected_odom`` and gets no command (the plant's own samples always decode;
+were one of them unreadable in transit, the lockstep plant would wait for it, and run_sil
+would report the run stalled). References that are not plausible
+(ship_core.reference.plausible_reference) are rejected (``rejected_reference``) and pair with
+nothing. When the law gives no usable command for a pair (an arithmetic error inside it:
+``law_failed``; a command not finite or beyond MAX_EFFORT: ``unsafe_command``), zero thrust
+is sent with status ``STATUS_LAW_FAILED`` (BacksteppingController.safe_compute).
 """
 
 import sys
@@ -23,13 +32,15 @@ import time
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from ship_controller.backstepping import BacksteppingController, Gains
-from ship_controller.pairing import (LockstepPairing, OK, RealtimePairing, STALE_ODOMETRY,
-                                     STALE_REFERENCE, STALE_WHAT, Watchdog)
-from ship_controller.ros_messages import diagnostics_fields, DiagnosticsCdr, watchdog_fields
+from ship_controller.backstepping import BacksteppingController, Gains, LAW_RAISED
+from ship_controller.pairing import (LAW_FAILED, LockstepPairing, OK, RealtimePairing,
+                                     REFUSED_ODOMETRY, STALE_ODOMETRY, STALE_REFERENCE,
+                                     STALE_WHAT, Watchdog)
+from ship_controller.ros_messages import (diagnostics_fields, DiagnosticsCdr, watchdog_fields,
+                                          zero_fields)
 from ship_core.config import from_dict
 from ship_core.limits import ActuatorLimits
-from ship_core.limits import plausible_command, plausible_state
+from ship_core.limits import implausible_state, plausible_state
 from ship_core.model import ShipParams
 from ship_core.reference import plausible_reference
 from ship_interfaces.msg import ControllerDiagnostics, ReferenceState
@@ -43,16 +54,20 @@ from ship_ros_common.startup import (finish_publishers, ReadySignal, wait_for_pu
 from ship_ros_common.timing import Timing
 from ship_ros_common.topics import (QOS_DATA, TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_ODOM,
                                     TOPIC_REFERENCE)
+from ship_ros_common.usage import own_arguments
 
 RECORDS = (('model', ShipParams()), ('gains', Gains()), ('limits', ActuatorLimits()))
 #: The core's statuses as ControllerDiagnostics statuses (the same values).
 STATUS = {OK: ControllerDiagnostics.STATUS_OK,
           STALE_ODOMETRY: ControllerDiagnostics.STATUS_STALE_ODOMETRY,
-          STALE_REFERENCE: ControllerDiagnostics.STATUS_STALE_REFERENCE}
+          STALE_REFERENCE: ControllerDiagnostics.STATUS_STALE_REFERENCE,
+          REFUSED_ODOMETRY: ControllerDiagnostics.STATUS_REFUSED_ODOMETRY,
+          LAW_FAILED: ControllerDiagnostics.STATUS_LAW_FAILED}
 assert all(k == v for k, v in STATUS.items()), STATUS
 #: The counts logged at the end (those not zero), in this order.
-COUNTS = ('rejected_odom', 'rejected_reference', 'no_reference', 'unsafe_command',
-          'stale_odometry', 'stale_reference', 'reference_out_of_order')
+COUNTS = ('rejected_odom', 'refused_odometry', 'rejected_reference', 'no_reference',
+          'law_failed', 'unsafe_command', 'stale_odometry', 'stale_reference',
+          'reference_out_of_order')
 
 
 class ControllerNode(Node):
@@ -108,7 +123,8 @@ class ControllerNode(Node):
         self.t_odom = 0.0
         self.cmd_cdr = WrenchCdr()
         self.diag_cdr = DiagnosticsCdr()
-        self.counts = {'rejected_odom': 0, 'rejected_reference': 0, 'unsafe_command': 0}
+        self.counts = {'rejected_odom': 0, 'rejected_reference': 0, 'law_failed': 0,
+                       'unsafe_command': 0}
         self.exit_code = 0
 
     @property
@@ -147,7 +163,7 @@ class ControllerNode(Node):
             wait_for_publishers(self.sub_ref, 1)
             self.ready.send()
 
-    # The two rejection branches below log from separate call sites on purpose: rclpy throttles
+    # The rejection branches below log from separate call sites on purpose: rclpy throttles
     # per call site, and a shared helper would let one kind of rejection hide the other.
     def on_odom(self, raw: bytes) -> None:
         self.t_odom = time.perf_counter()
@@ -155,16 +171,23 @@ class ControllerNode(Node):
             self.ready.stop()
         try:
             ns, state = OdometryCdr.decode(raw)
-        except ValueError as exc:
+        except ValueError as exc:  # no stamp: nothing to answer
             self.counts['rejected_odom'] += 1
             self.get_logger().error(f'rejected odometry: {exc} ({self.counts["rejected_odom"]} '
-                                    f'so far)', throttle_duration_sec=1.0)
+                                    f'so far); no command', throttle_duration_sec=1.0)
             return
         if not plausible_state(*state):
-            self.counts['rejected_odom'] += 1
-            self.get_logger().error(f'rejected odometry {state}: not finite or not possible '
-                                    f'({self.counts["rejected_odom"]} so far)',
-                                    throttle_duration_sec=1.0)
+            if self.pairing.refuse(ns):
+                self.send_zero(ns, REFUSED_ODOMETRY, ns // self.period_ns)
+                self.get_logger().error(
+                    f'rejected odometry stamped {ns * 1e-9:.3f} s: {implausible_state(*state)}; '
+                    f'answered with zero thrust ({self.pairing.refusals} refused so far)',
+                    throttle_duration_sec=1.0)
+            else:
+                self.get_logger().error(
+                    f'rejected odometry stamped {ns * 1e-9:.3f} s: {implausible_state(*state)}; '
+                    f'no command ({self.pairing.refusals} refused so far)',
+                    throttle_duration_sec=1.0)
             return
         if self.watchdog is None:
             pair = self.pairing.odometry(ns, state)
@@ -194,19 +217,31 @@ class ControllerNode(Node):
 
     def command(self, ns: int, state: tuple, step: int, ref) -> None:
         """Publish the command for stamp ns (reference sample step), and its diagnostics."""
-        c = self.law.compute(*state, ref)
-        if not plausible_command(c.tau_u, c.tau_r):  # never send garbage to the actuators
-            self.counts['unsafe_command'] += 1
-            self.get_logger().error(f'the law gave ({c.tau_u}, {c.tau_r}); sent zero thrust',
-                                    throttle_duration_sec=1.0)
-            c = c._replace(tau_u=0.0, tau_r=0.0)
+        c, failure, why = self.law.safe_compute(*state, ref)  # never garbage to the actuators
+        status = OK
+        if failure is not None:
+            status = LAW_FAILED
+            self.counts[failure] += 1
+            if failure == LAW_RAISED:
+                self.get_logger().error(f'the law failed at {ns * 1e-9:.3f} s ({why}); sent zero '
+                                        f'thrust ({self.counts[failure]} so far)',
+                                        throttle_duration_sec=1.0)
+            else:
+                self.get_logger().error(f'{why}; sent zero thrust ({self.counts[failure]} so '
+                                        f'far)', throttle_duration_sec=1.0)
         self.pub_cmd.publish(self.cmd_cdr.encode(ns, c.tau_u, c.tau_r))
         self.timing.add(time.perf_counter() - self.t_odom)
-        self.pub_diag.publish(self.diag_cdr.encode(ns, diagnostics_fields(c, step)))
+        self.pub_diag.publish(self.diag_cdr.encode(ns, diagnostics_fields(c, step, status)))
         if self.watchdog is not None:
             zeros = self.watchdog.command()
             if zeros is not None:
                 self.get_logger().info(f'tracking resumed after {zeros} zero commands')
+
+    def send_zero(self, ns: int, status: int, step: int) -> None:
+        """Publish zero thrust stamped ns, with diagnostics of status (errors NaN)."""
+        self.pub_cmd.publish(self.cmd_cdr.encode(ns, 0.0, 0.0))
+        self.timing.add(time.perf_counter() - self.t_odom)
+        self.pub_diag.publish(self.diag_cdr.encode(ns, zero_fields(STATUS[status], step)))
 
     def on_watchdog(self) -> None:
         """Command zero while odometry or reference is stale (realtime and external)."""
@@ -225,11 +260,13 @@ class ControllerNode(Node):
     def finish(self) -> None:
         """Wait until the plant and recorder have every command."""
         finish_publishers((self.pub_cmd, self.pub_diag))
-        n = self.pairing.commands + (self.watchdog.zero_commands if self.watchdog else 0)
+        n = self.pairing.commands + self.pairing.zero_commands + \
+            (self.watchdog.zero_commands if self.watchdog else 0)
         self.get_logger().info(f'published {self.pub_cmd.topic_name}={n} '
                                f'{self.pub_diag.topic_name}={n}')
         self.timing.report(self, 'odom_to_command')
         counts = {**self.counts, **self.pairing.counts,
+                  'refused_odometry': self.pairing.refusals,
                   **(self.watchdog.counts if self.watchdog else {})}
         bad = {k: counts[k] for k in COUNTS if counts.get(k)}
         if bad:
@@ -238,7 +275,8 @@ class ControllerNode(Node):
 
 def main(args=None) -> int:
     """Run the controller node."""
-    return run_node(ControllerNode, args)
+    code = own_arguments(args, 'ship_controller', 'controller', __file__, __doc__.splitlines()[0])
+    return run_node(ControllerNode, args) if code is None else code
 
 
 if __name__ == '__main__':

@@ -19,8 +19,17 @@ Pairing odometry with a reference (the node's parameter ``mode``):
   reference whose stamp is not later than the newest one held is dropped (counted as
   ``reference_out_of_order``).
 
-A pairing is done once it has paired the reference of the run's last step (if the run has
-one).
+Refused odometry (a sample the node decoded, stamp and all, but refused as not finite or not
+possible; :meth:`LockstepPairing.refuse`, :meth:`RealtimePairing.refuse`, counted in
+``refusals``, the node's ``refused_odometry``): in lockstep the plant waits for a command of
+that very stamp, so the node answers it at once with zero thrust and status
+:data:`REFUSED_ODOMETRY`, unpaired; its reference (waiting, or still to come) is dropped. In
+``realtime`` and ``external`` it gets no command: the actuators keep the last one, and the
+watchdog commands zero once no usable odometry came for ``stale_timeout``. A payload that
+cannot be decoded has no stamp to answer and never reaches a pairing.
+
+A pairing is done once it has paired, or refused the odometry of, the reference of the run's
+last step (if the run has one).
 
 Watchdog (:class:`Watchdog`, realtime and external; armed by the first command, quiet once
 the pairing is done): a timer on the node's clock calls :meth:`Watchdog.tick` at the control
@@ -33,12 +42,14 @@ number of zero commands since the status last changed.
 """
 
 from collections import deque
-from typing import Any, Deque, Dict, NamedTuple, Optional, Tuple
+from typing import Any, Deque, Dict, NamedTuple, Optional, Set, Tuple
 
 #: Statuses of a command; the values of ship_interfaces/ControllerDiagnostics STATUS_*.
 OK = 0  # the law's command for an odometry/reference pair
 STALE_ODOMETRY = 1  # watchdog: no odometry for longer than stale_timeout
 STALE_REFERENCE = 2  # watchdog: no reference newer than stale_timeout
+REFUSED_ODOMETRY = 3  # lockstep: zero thrust answering a refused odometry sample
+LAW_FAILED = 4  # zero thrust: the law gave no usable command for the pair
 
 #: What is stale, per watchdog status (the count is ``'stale_' + STALE_WHAT[status]``).
 STALE_WHAT = {STALE_ODOMETRY: 'odometry', STALE_REFERENCE: 'reference'}
@@ -58,9 +69,31 @@ class LockstepPairing:
         self.last_step = last_step
         self.refs: Dict[int, Tuple[int, Any]] = {}  # stamp -> (step, reference) waiting
         self.states: Dict[int, Any] = {}  # stamp -> state waiting for its reference
+        self.refused: Set[int] = set()  # stamps of refused odometry whose reference is to come
         self.commands = 0  # pairs made
+        self.refusals = 0  # refused odometry samples
+        self.zero_commands = 0  # refused odometry samples answered with zero thrust
         self.done = False
-        self.counts: Dict[str, int] = {}  # (nothing is refused)
+        self.counts: Dict[str, int] = {}  # (nothing is dropped but lost references)
+
+    def refuse(self, ns: int) -> bool:
+        """Take the refused odometry stamped ns; return True: answer it at once, zero thrust.
+
+        Its reference is dropped, now or when it comes; the run is done if it is the last
+        step's.
+        """
+        self.refusals += 1
+        self.zero_commands += 1
+        waiting = self.refs.pop(ns, None)
+        if waiting is None:
+            self.refused.add(ns)
+        else:
+            self._ended(waiting[0])
+        return True
+
+    def _ended(self, step: int) -> None:
+        if self.last_step is not None and step >= self.last_step:
+            self.done = True
 
     def odometry(self, ns: int, state: Any) -> Optional[Pair]:
         """Take the state stamped ns; return the pair to command, or None while it waits."""
@@ -78,6 +111,10 @@ class LockstepPairing:
 
     def reference(self, ns: int, step: int, ref: Any) -> Optional[Pair]:
         """Take reference step stamped ns; return the pair to command, or None while it waits."""
+        if ns in self.refused:  # its odometry was refused and answered already
+            self.refused.discard(ns)
+            self._ended(step)
+            return None
         state = self.states.pop(ns, None)
         if state is None:
             self.refs[ns] = (step, ref)
@@ -105,8 +142,19 @@ class RealtimePairing:
         self.queue: Deque[Tuple[int, int, Any]] = deque()  # (stamp, step, ref), oldest first
         self.odom_arrival: Optional[int] = None  # when the newest odometry arrived [ns]
         self.commands = 0  # pairs made
+        self.refusals = 0  # refused odometry samples
+        self.zero_commands = 0  # (refused odometry gets no command here)
         self.done = False
         self.counts = {'no_reference': 0, 'reference_out_of_order': 0}
+
+    def refuse(self, ns: int) -> bool:
+        """Take the refused odometry stamped ns; return False: it gets no command.
+
+        The actuators keep the last command; the watchdog commands zero thrust once no usable
+        odometry has come for stale_timeout (the arrival of refused odometry is not noted).
+        """
+        self.refusals += 1
+        return False
 
     def odometry(self, ns: int, state: Any, arrival_ns: int) -> Optional[Pair]:
         """Take the state stamped ns, arrived at arrival_ns; return the pair to command or None.

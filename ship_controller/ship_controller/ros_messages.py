@@ -2,7 +2,7 @@
 
 As message objects (diagnostics_msg, watchdog_msg) and as serialized CDR (DiagnosticsCdr,
 what the controller publishes; ship_ros_common.cdr). Both take their fields from
-diagnostics_fields and watchdog_fields.
+diagnostics_fields and zero_fields (watchdog_fields).
 """
 
 from ship_controller.backstepping import Command
@@ -18,17 +18,30 @@ FIELDS = ('step', 'x_e', 'y_e', 'psi_e', 'z_u', 'z_v', 'z_r', 'v4', 'tau_u', 'ta
           'saturated', 'status')
 
 
-def diagnostics_fields(cmd: Command, k: int) -> tuple:
-    """Return the FIELDS of the diagnostics of command k (the law's own command)."""
+def diagnostics_fields(cmd: Command, k: int,
+                       status: int = ControllerDiagnostics.STATUS_OK) -> tuple:
+    """Return the FIELDS of the diagnostics of command k computed by the law.
+
+    status: STATUS_OK for the law's own command, STATUS_LAW_FAILED when cmd is the zero
+    thrust that replaced an unusable one (the fields say what the law computed).
+    """
     d = cmd.diag
     return (k, d.x_e, d.y_e, d.psi_e, d.z_u, d.z_v, d.z_r, d.v4, d.tau_u, d.tau_r,
-            cmd.saturated, ControllerDiagnostics.STATUS_OK)
+            cmd.saturated, status)
 
 
-def watchdog_fields(status: int, k: int) -> tuple:
-    """Return the FIELDS of a watchdog's zero command: errors NaN, tau zero, status set."""
+def zero_fields(status: int, k: int) -> tuple:
+    """Return the FIELDS of a zero command the law did not compute: errors NaN, tau zero.
+
+    A watchdog's (STALE_*), a refused odometry sample's (REFUSED_ODOMETRY), or a law's that
+    raised (LAW_FAILED).
+    """
     nan = float('nan')
     return (k, nan, nan, nan, nan, nan, nan, nan, 0.0, 0.0, False, status)
+
+
+#: The fields of a watchdog's zero command (zero_fields).
+watchdog_fields = zero_fields
 
 
 class DiagnosticsCdr:

@@ -127,6 +127,10 @@ def from_dict(cls, data, prefix: str = ''):
                           f'keys to values, got {data!r}')
     hints = typing.get_type_hints(cls)
     known = {f.name: f for f in fields(cls) if f.init}
+    for key in data:
+        if not isinstance(key, str):
+            raise ConfigError(f'{prefix}{key!r}: not a key name (keys are words); '
+                              f'allowed keys here: {", ".join(sorted(known))}')
     unknown = sorted(set(data) - set(known))
     if unknown:
         raise ConfigError(f'{prefix}{unknown[0]}: unknown key; allowed keys here: '

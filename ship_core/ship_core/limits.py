@@ -3,11 +3,13 @@
 :class:`ActuatorLimits` is what the actuators can do (the controller clips and reports
 saturation; the simulator also applies rate limits and the delay). The plausibility bounds
 say when an odometry sample or a command is absurd for a surface ship and is refused like a
-NaN.
+NaN; :func:`implausible_state` and :func:`implausible_command` say which value broke them,
+for the one line that reports it.
 """
 
 from dataclasses import dataclass
 import math
+from typing import Optional
 
 from ship_core.config import param, validate
 
@@ -67,3 +69,34 @@ def plausible_state(x, y, psi, u, v, r) -> bool:
 def plausible_command(tau_u: float, tau_r: float) -> bool:
     """Tell whether a command is finite and below MAX_EFFORT."""
     return all_finite((tau_u, tau_r)) and abs(tau_u) <= MAX_EFFORT and abs(tau_r) <= MAX_EFFORT
+
+
+#: The bounds of plausible_state per state variable: (name, unit, bound; None: finite only).
+STATE_BOUNDS = (('x', 'm', MAX_POSITION), ('y', 'm', MAX_POSITION), ('psi', 'rad', None),
+                ('u', 'm/s', MAX_SPEED), ('v', 'm/s', MAX_SPEED), ('r', 'rad/s', MAX_YAW_RATE))
+#: The bounds of plausible_command, in the same form.
+COMMAND_BOUNDS = (('tau_u', 'N', MAX_EFFORT), ('tau_r', 'N m', MAX_EFFORT))
+
+
+def why_implausible(bounds, values) -> Optional[str]:
+    """Return why values break bounds (the first one that does), or None if none does.
+
+    bounds: (name, unit, bound or None) per value, as STATE_BOUNDS. The reason reads e.g.
+    'u = 1.2e+03 m/s is beyond 100 m/s' or 'psi = nan rad is not finite'.
+    """
+    for (name, unit, bound), value in zip(bounds, values):
+        if not math.isfinite(value):
+            return f'{name} = {value} {unit} is not finite'
+        if bound is not None and abs(value) > bound:
+            return f'{name} = {value:.3g} {unit} is beyond {bound:g} {unit}'
+    return None
+
+
+def implausible_state(x, y, psi, u, v, r) -> Optional[str]:
+    """Return why plausible_state refuses a state (the first bad variable), or None."""
+    return why_implausible(STATE_BOUNDS, (x, y, psi, u, v, r))
+
+
+def implausible_command(tau_u: float, tau_r: float) -> Optional[str]:
+    """Return why plausible_command refuses a command, or None."""
+    return why_implausible(COMMAND_BOUNDS, (tau_u, tau_r))

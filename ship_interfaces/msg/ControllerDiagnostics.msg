@@ -19,9 +19,15 @@ float64 tau_u  # surge force asked for by the control law, before any limit [N]
 float64 tau_r  # yaw moment asked for by the control law, before any limit [N m]
 bool saturated  # true when a configured actuator limit clipped the published command
 
-# Why the command is what it is. A watchdog command (any status but OK) is zero thrust; it
-# is stamped with the controller's clock when it was sent and its error fields are NaN.
-uint8 STATUS_OK=0               # the law's command for this odometry/reference pair
-uint8 STATUS_STALE_ODOMETRY=1   # watchdog: no odometry for longer than stale_timeout
-uint8 STATUS_STALE_REFERENCE=2  # watchdog: no usable reference for longer than stale_timeout
+# Why the command is what it is. Every status but OK is zero thrust. A watchdog command
+# (STALE_*) is stamped with the controller's clock when it was sent, and its error fields are
+# NaN. REFUSED_ODOMETRY answers the odometry sample of its stamp, error fields NaN. LAW_FAILED
+# is stamped like OK; its error fields are what the law computed (NaN when it raised).
+uint8 STATUS_OK=0                # the law's command for this odometry/reference pair
+uint8 STATUS_STALE_ODOMETRY=1    # watchdog: no odometry for longer than stale_timeout
+uint8 STATUS_STALE_REFERENCE=2   # watchdog: no usable reference for longer than stale_timeout
+uint8 STATUS_REFUSED_ODOMETRY=3  # lockstep: this odometry sample was refused (not finite or
+                                 # not physically possible); answered at once, unpaired
+uint8 STATUS_LAW_FAILED=4        # the law gave no usable command for this pair (an arithmetic
+                                 # error, or a command not finite or beyond 1e9)
 uint8 status  # one of the STATUS_* values above

@@ -101,6 +101,6 @@ def path_from_dict(data, where: str = 'path') -> Path:
                           f'{", ".join(PATHS)}; got {data!r}')
     rest = dict(data)
     kind = rest.pop('kind')
-    if kind not in PATHS:
+    if not isinstance(kind, str) or kind not in PATHS:
         raise ConfigError(f'{where}.kind: must be one of {", ".join(PATHS)}, got {kind!r}')
     return from_dict(PATHS[kind], rest, where + '.')

@@ -53,6 +53,13 @@ psi_r(0) = beta(0) - gamma(0) = atan2(0.3, 0.03) - atan2(0.03, 0.3) = 1.37146 ra
 value has two digits swapped. The planner derives psi_r from (u_r, v_r) and the path instead of
 taking it as an input. The printed r_r(0) = 0.2 rad/s is consistent: r_r(0) = -gamma'(0) =
 0.19998 rad/s.
+
+Numeric failure. A scenario's path and model are checked before the run
+(:func:`check_feasible`), but the reference can still become unusable mid-run: u_r reaching
+zero, an arithmetic error (overflow, math domain error, division by zero) or a sample that
+is not finite or not physically possible (ship_core.reference.plausible_reference, which
+every controller applies). :meth:`Planner.reference` and :meth:`Planner.advance` then raise
+:class:`PlannerError` naming the time and the value, never anything else.
 """
 
 from dataclasses import dataclass
@@ -61,8 +68,9 @@ from typing import NamedTuple
 
 from ship_core.config import ConfigError, param, validate
 from ship_core.frames import wrap_angle
+from ship_core.limits import all_finite, COMMAND_BOUNDS, STATE_BOUNDS, why_implausible
 from ship_core.model import inverse_dynamics, ShipParams
-from ship_core.reference import Reference
+from ship_core.reference import plausible_reference, Reference
 
 #: Below this path speed [m/s] the course beta is undefined and the internal dynamics singular.
 MIN_PATH_SPEED = 1e-3
@@ -71,7 +79,12 @@ MIN_COS_GAMMA = 1e-3
 
 
 class PlannerError(RuntimeError):
-    """The reference cannot be continued (its internal dynamics became singular)."""
+    """The reference cannot be continued (singular, overflowed or not plausible)."""
+
+
+#: The bounds of plausible_reference per field of a Reference after t (ship_core.limits).
+REFERENCE_BOUNDS = (STATE_BOUNDS + (('du', 'm/s^2', None), ('dv', 'm/s^2', None),
+                                    ('dr', 'rad/s^2', None)) + COMMAND_BOUNDS)
 
 
 @dataclass(frozen=True)
@@ -165,7 +178,9 @@ def initial_gamma(p: ShipParams, path, t0: float, init: ReferenceInitial) -> flo
 def check_feasible(p: ShipParams, path, t0: float, duration: float) -> None:
     """Raise ConfigError if the reference internal dynamics are singular or unstable.
 
-    Checks the parameters and samples the path every 0.1 s (at least 1000 samples).
+    Checks the parameters and samples the path every 0.1 s (at least 1000 samples). A path
+    whose derivatives or kinematics overflow (not finite, or an arithmetic error) is refused
+    too, naming the time.
     """
     if p.m11 == p.m22:
         raise ConfigError('model: m11 = m22 makes the reference sway dynamics singular '
@@ -179,19 +194,32 @@ def check_feasible(p: ShipParams, path, t0: float, duration: float) -> None:
     times = [t0 + duration * i / n for i in range(n + 1)]
     # Speed first: a path that stops also decelerates without bound just before it stops.
     for t in times:
-        d = path.derivatives(t)
+        d = _finite('derivatives', path.derivatives, t)
         vp = math.hypot(d[1], d[5])
         if not vp >= MIN_PATH_SPEED:
             raise ConfigError(f'path: its speed v_p = {vp:.3g} m/s falls below '
                               f'{MIN_PATH_SPEED:g} m/s at t = {t:.2f} s; the course beta and '
                               f'the reference sway dynamics are singular there')
     for t in times:
-        k = path_kinematics(path, t)
+        k = _finite('speed and course (eq. (5)-(8))', lambda t: path_kinematics(path, t), t)
         rate = p.d22 + p.m22 * k.vp_d / k.vp
         if rate <= 0.0:
             raise ConfigError(f'path: it decelerates too hard at t = {t:.2f} s '
                               f'(d22 + m22 dv_p/dt / v_p = {rate:.3g} <= 0): the reference sway '
                               f'dynamics are unstable there')
+
+
+def _finite(what: str, f, t: float) -> tuple:
+    """Return f(t), a tuple of numbers; ConfigError naming what and t if one is not finite."""
+    try:
+        values = f(t)
+    except (ArithmeticError, ValueError) as exc:  # e.g. OverflowError of w ** 3
+        values, why = None, f'{type(exc).__name__}: {exc}'
+    if values is not None and all_finite(values):
+        return values
+    why = why if values is None else 'not finite'
+    raise ConfigError(f'path: its {what} overflow at t = {t:.2f} s ({why}); choose a path of '
+                      f'a physically possible size and speed')
 
 
 class Planner:
@@ -217,22 +245,37 @@ class Planner:
         return gamma_rate(self.p, path_kinematics(self.path, t), gamma)
 
     def reference(self) -> Reference:
-        """Return the reference at the current time."""
+        """Return the reference at the current time; PlannerError if it is not usable."""
         t = self.t
-        return reference_at(self.p, path_kinematics(self.path, t), t, self.gamma)
+        try:
+            ref = reference_at(self.p, path_kinematics(self.path, t), t, self.gamma)
+        except (ArithmeticError, ValueError) as exc:  # overflow, math domain error, 1 / 0
+            raise PlannerError(f'the reference failed at t = {t:g} s (gamma = {self.gamma:.6g} '
+                               f'rad): {type(exc).__name__}: {exc}') from None
+        if not plausible_reference(ref):
+            raise PlannerError(f'the reference became impossible at t = {t:g} s: '
+                               f'{why_implausible(REFERENCE_BOUNDS, ref[1:])}')
+        return ref
 
     def advance(self) -> None:
-        """Integrate gamma over one control period."""
+        """Integrate gamma over one control period; PlannerError if that fails."""
         h = self.period / self.substeps
         g, t = self.gamma, self.t
         f = self._rate
-        for i in range(self.substeps):
-            ti = t + i * h
-            k1 = f(ti, g)
-            k2 = f(ti + 0.5 * h, g + 0.5 * h * k1)
-            k3 = f(ti + 0.5 * h, g + 0.5 * h * k2)
-            k4 = f(ti + h, g + h * k3)
-            g += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        try:
+            for i in range(self.substeps):
+                ti = t + i * h
+                k1 = f(ti, g)
+                k2 = f(ti + 0.5 * h, g + 0.5 * h * k1)
+                k3 = f(ti + 0.5 * h, g + 0.5 * h * k2)
+                k4 = f(ti + h, g + h * k3)
+                g += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        except (ArithmeticError, ValueError) as exc:  # overflow, math domain error, 1 / 0
+            raise PlannerError(f'the reference sway dynamics failed from t = {t:g} s (gamma = '
+                               f'{self.gamma:.6g} rad): {type(exc).__name__}: {exc}') from None
+        if not math.isfinite(g):
+            raise PlannerError(f'the reference sway dynamics diverged from t = {t:g} s: gamma = '
+                               f'{g} rad (from {self.gamma:.6g} rad)')
         self.gamma = g
         self.k += 1
 

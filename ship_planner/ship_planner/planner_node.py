@@ -31,7 +31,7 @@ from ship_core.config import from_dict
 from ship_core.model import ShipParams
 from ship_interfaces.msg import ReferenceState
 from ship_planner.paths import path_from_dict, PATHS, Sinusoid
-from ship_planner.planner import Planner, ReferenceInitial
+from ship_planner.planner import Planner, PlannerError, ReferenceInitial
 from ship_ros_common.conversions import clock_of
 from ship_ros_common.parameters import declare_record, declare_simple, read_record
 from ship_ros_common.reference_messages import ReferenceCdr
@@ -40,6 +40,7 @@ from ship_ros_common.stamps import period_ns, stamp_ns
 from ship_ros_common.startup import (finish_publishers, ReadyGate, ReadySignal,
                                      wait_for_publishers, wait_for_subscribers)
 from ship_ros_common.topics import QOS_DATA, QOS_LATEST, TOPIC_CLOCK, TOPIC_ODOM, TOPIC_REFERENCE
+from ship_ros_common.usage import own_arguments
 
 
 class PlannerNode(Node):
@@ -84,6 +85,11 @@ class PlannerNode(Node):
             self.readers = ReadyGate.declare(self, 'the first window')
         self.t0_ns = 0  # stamp of sample 0
         self.ref_cdr = ReferenceCdr()  # published as serialized CDR (ship_ros_common.cdr)
+        # With a plant (lockstep, realtime) the planner stays until the plant has started (its
+        # first /clock): a run shorter than the first window would otherwise be published
+        # whole, and the planner gone, before the plant's readers of its word and its /clock
+        # subscription had matched.
+        self.plant_started = self.mode == 'external'
         self.done = False
         self.exit_code = 0
 
@@ -124,17 +130,31 @@ class PlannerNode(Node):
         self.publish_until(now // self.period_ns + 1 + self.lookahead)
 
     def publish_until(self, k_end: int) -> None:
-        """Publish every sample k < min(k_end, steps) not yet published."""
+        """Publish every sample k < min(k_end, steps) not yet published.
+
+        A reference that cannot be continued (PlannerError: singular, overflowed, not
+        plausible) ends the run: one line naming it, nothing more published, exit 1.
+        """
+        if self.exit_code:
+            return  # the reference ended early
         k_end = min(k_end, self.steps)
         pl = self.planner
-        while pl.k < k_end:
-            self.pub.publish(self.ref_cdr.encode(pl.reference(), pl.k,
-                                                 self.t0_ns + stamp_ns(pl.k, self.period_ns)))
-            pl.advance()
-        self.done = pl.k >= self.steps
+        try:
+            while pl.k < k_end:
+                k, ref = pl.k, pl.reference()
+                pl.advance()  # first: sample k goes out only if the reference goes on
+                self.pub.publish(self.ref_cdr.encode(ref, k,
+                                                     self.t0_ns + stamp_ns(k, self.period_ns)))
+        except PlannerError as exc:
+            self.exit_code = 1
+            self.done = True
+            self.get_logger().error(f'{exc}; ending the run after {pl.k} references')
+            return
+        self.done = pl.k >= self.steps and self.plant_started
 
     def on_clock(self, raw: bytes) -> None:
         self.ready.stop()
+        self.plant_started = True
         try:
             ns = clock_of(raw)
         except ValueError as exc:
@@ -150,7 +170,8 @@ class PlannerNode(Node):
 
 def main(args=None) -> int:
     """Run the planner node."""
-    return run_node(PlannerNode, args)
+    code = own_arguments(args, 'ship_planner', 'planner', __file__, __doc__.splitlines()[0])
+    return run_node(PlannerNode, args) if code is None else code
 
 
 if __name__ == '__main__':

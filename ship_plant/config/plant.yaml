@@ -30,6 +30,8 @@
     report_timing: false
     # seed of the disturbances and the odometry noise; >= 0 and <= 2.14748e+09
     seed: 0
+    # lockstep: end the run (exit 1) when no command has come for this long after a sample (wall time; start-up has startup_timeout) [s]; > 0
+    stall_timeout: 30.0
     # how long the start-up gates may take [s]; > 0
     startup_timeout: 20.0
     # RK4 steps per control period; >= 1 and <= 1000

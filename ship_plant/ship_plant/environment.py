@@ -131,7 +131,10 @@ class OdometrySensor:
         draw = self.rng.standard_normal(7)
         if draw[6] < self.drop_below:
             return None
-        return tuple(float(v) for v in np.asarray(state) + self.sigma * draw[:6])
+        x, y, psi, u, v, r = (float(v) for v in np.asarray(state) + self.sigma * draw[:6])
+        if not math.isfinite(psi):  # an infinite heading has no quaternion: the reader sees NaN
+            psi = math.nan
+        return x, y, psi, u, v, r
 
 
 def _normal_quantile(p: float) -> float:

@@ -33,6 +33,12 @@ The actuators (:class:`ActuatorLimits`): a command is delayed by ``delay`` (a wh
 control periods; zero thrust before the first one arrives), clipped to the limits, then
 rate-limited (the applied force moves towards the command by at most ``tau_u_rate_max`` *
 period per step), and held for the period.
+
+Divergence: the model holds for a surface ship, so a state that is not finite or beyond the
+plausibility bounds of :mod:`ship_core.limits` ends a simulation. :meth:`Plant.divergence`
+names the variable, its value and the time; :meth:`Plant.step` raises :class:`Diverged`
+(naming the same) instead of an arithmetic error when a step's integration overflows (a
+stage state that is not finite, e.g. cos of an infinite heading).
 """
 
 from collections import deque
@@ -40,7 +46,7 @@ from dataclasses import dataclass
 import math
 
 from ship_core.config import param, validate
-from ship_core.limits import ActuatorLimits
+from ship_core.limits import ActuatorLimits, implausible_state, plausible_state
 from ship_core.model import accelerations, kinematics, ShipParams
 
 
@@ -213,6 +219,15 @@ def rk4_step(f, t: float, s: tuple, h: float, *args) -> tuple:
                  for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4))
 
 
+class Diverged(ArithmeticError):
+    """The simulated ship's state left the plausibility bounds; the message names how."""
+
+
+def diverged_at(t: float, why: str) -> str:
+    """Return the one line that reports a divergence at time t [s] (why: which variable)."""
+    return f'the simulated ship diverged at t = {t:g} s: {why}'
+
+
 @dataclass(frozen=True)
 class ShipState:
     """Pose in odom and body velocities; psi is continuous (not wrapped)."""
@@ -276,11 +291,44 @@ class Plant:
         seg = self.env.segment() if self.env is not None else None
         h = self.period / self.substeps
         s, t = self.state, self.t
-        for i in range(self.substeps):
-            s = rk4_step(self.f, t + i * h, s, h, tau_u, tau_r, seg)
+        try:
+            for i in range(self.substeps):
+                s = rk4_step(self.f, t + i * h, s, h, tau_u, tau_r, seg)
+        except (ArithmeticError, ValueError) as exc:  # overflow, math domain error
+            raise Diverged(self._diagnose(t, h, (tau_u, tau_r, seg), exc)) from None
         self.state = s
         self.k += 1
         return tau_u, tau_r, saturated
+
+    def divergence(self):
+        """Return the line naming why the current state is implausible, or None if it is not.
+
+        E.g. 'the simulated ship diverged at t = 1.24 s: u = 1.2e+03 m/s is beyond 100 m/s'.
+        """
+        if plausible_state(*self.state):
+            return None
+        why = implausible_state(*self.state)
+        if self.k == 0:
+            return f'the initial state of the simulated ship is implausible: {why}'
+        return diverged_at(self.t, why)
+
+    def _diagnose(self, t: float, h: float, args: tuple, exc: Exception) -> str:
+        """Return the line naming the stage state that broke a step from t (replayed)."""
+        def checked(ti, si, *rest):
+            why = implausible_state(*si)
+            if why is not None:
+                raise Diverged(diverged_at(ti, f'{why} (inside the RK4 step from t = {t:g} s)'))
+            return self.f(ti, si, *rest)
+
+        s = self.state
+        try:
+            for i in range(self.substeps):
+                s = rk4_step(checked, t + i * h, s, h, *args)
+        except Diverged as named:
+            return str(named)
+        except (ArithmeticError, ValueError):
+            pass
+        return diverged_at(t, f'the RK4 step from this state failed ({exc})')
 
     def actuate(self, tau_u: float, tau_r: float) -> tuple:
         """Return what the actuators deliver this period: delayed, clipped, rate-limited."""

@@ -16,6 +16,12 @@ Modes (parameter ``mode``):
 A command that is not finite or beyond MAX_EFFORT is never integrated: it is counted, logged
 (throttled) and replaced by zero thrust. Configured actuator limits clip every command.
 
+A simulated ship whose state is not finite or beyond the plausibility bounds
+(ship_core.limits: the initial state, or any state after a step, Plant.divergence), or whose
+step's integration overflowed (Plant.step raises Diverged), ends the run: the plant logs one
+line naming the variable, its value and the sim time, publishes nothing more (that state is
+never published) and exits 1.
+
 The odometry goes through the scenario's odometry sensor (``odometry.*``: noise, dropouts,
 ship_plant.environment.OdometrySensor). When it is imperfect, the true state is published as
 well, on ``odom/ground_truth``, so a bag shows both. A dropped sample is not published; in
@@ -28,15 +34,17 @@ import time
 
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
+from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from ship_core.config import from_dict
 from ship_core.limits import ActuatorLimits
 from ship_core.limits import MAX_EFFORT, plausible_command
+from ship_core.liveness import Liveness
 from ship_core.model import ShipParams
 from ship_plant.environment import OdometryNoise, OdometrySensor
-from ship_plant.plant import Disturbance, Plant, ShipState
+from ship_plant.plant import Disturbance, Diverged, Plant, ShipState
 from ship_ros_common.cdr import encode_clock
 from ship_ros_common.conversions import OdometryCdr, WrenchCdr
 from ship_ros_common.parameters import declare_record, declare_simple, read_record
@@ -46,6 +54,7 @@ from ship_ros_common.startup import (finish_publishers, ReadyGate, wait_for_publ
                                      wait_for_subscribers)
 from ship_ros_common.timing import Timing
 from ship_ros_common.topics import QOS_DATA, TOPIC_CLOCK, TOPIC_COMMAND, TOPIC_ODOM, TOPIC_TRUTH
+from ship_ros_common.usage import own_arguments
 
 RECORDS = (('model', ShipParams()), ('initial_state', ShipState()),
            ('disturbance', Disturbance()), ('limits', ActuatorLimits()),
@@ -64,6 +73,10 @@ class PlantNode(Node):
                                   ge=1, le=1000)
         self.mode = declare_simple(self, 'mode', 'lockstep', 'lockstep or realtime',
                                    choices=('lockstep', 'realtime'))
+        self.liveness = Liveness(declare_simple(
+            self, 'stall_timeout', 30.0, 'lockstep: end the run (exit 1) when no command has '
+            'come for this long after a sample (wall time; start-up has startup_timeout)', 's',
+            gt=0.0))
         self.command_timeout = declare_simple(
             self, 'command_timeout', 0.5, 'realtime: zero thrust when the newest command is '
             'older than this', 's', gt=0.0)
@@ -108,6 +121,8 @@ class PlantNode(Node):
         self.counts = {'stale': 0, 'rejected': 0, 'late': 0, 'timeouts': 0}
         self.dropped = 0
         self.published = 0
+        self.samples = 0  # samples of /clock (and ground truth) published
+        self.failure = None  # why the run ended early (the simulated ship diverged)
         self.done = False
         self.exit_code = 0
 
@@ -130,9 +145,17 @@ class PlantNode(Node):
         waited = self.ready.wait(self.executor)
         self.get_logger().info(f'start-up: every reader matched ({own:.2f} s for the links of the '
                                f'plant, then {waited:.2f} s for the reader nodes)')
+        why = self.plant.divergence()
+        if why is not None:
+            self.fail(why)
+            return
         self.publish_sample()
         if self.mode == 'realtime':
             self.create_timer(self.plant.period, self.on_tick)
+        else:
+            self.liveness.answered(time.monotonic())
+            self.create_timer(1.0, self.on_liveness,
+                              clock=RosClock(clock_type=ClockType.STEADY_TIME))
 
     def publish_sample(self) -> None:
         """Publish odom, /clock and truth of the current step (lockstep: past lost samples).
@@ -152,6 +175,7 @@ class PlantNode(Node):
                 self.pub_odom.publish(self.odom_cdr.encode(ns, *measured))
                 self.published += 1
             self.pub_clock.publish(encode_clock(ns))
+            self.samples += 1
             if self.pub_truth is not None:
                 self.pub_truth.publish(self.odom_cdr.encode(ns, *self.plant.state))
             if measured is not None:
@@ -159,10 +183,31 @@ class PlantNode(Node):
             self.dropped += 1
             if self.mode == 'realtime':
                 return  # the timer steps on with the newest command
-            self.plant.step(*self.held)  # lockstep: no command will come for this sample
+            if not self.integrate(self.held):  # lockstep: no command will come for this sample
+                return
             if self.plant.k >= self.steps:
                 self.done = True
                 return
+
+    def integrate(self, tau: tuple) -> bool:
+        """Integrate one period with tau; False when the simulated ship diverged (run ended)."""
+        try:
+            self.plant.step(*tau)
+        except Diverged as exc:
+            self.fail(str(exc))
+            return False
+        why = self.plant.divergence()
+        if why is not None:
+            self.fail(why)
+            return False
+        return True
+
+    def fail(self, cause: str) -> None:
+        """End the run now: log the cause, publish nothing more, exit 1."""
+        self.failure = cause
+        self.exit_code = 1
+        self.done = True
+        self.get_logger().error(f'{cause}; ending the run')
 
     def _checked(self, tau_u: float, tau_r: float) -> tuple:
         if plausible_command(tau_u, tau_r):
@@ -173,10 +218,21 @@ class PlantNode(Node):
                                 f'({self.counts["rejected"]} so far)', throttle_duration_sec=1.0)
         return 0.0, 0.0
 
+    def on_liveness(self) -> None:
+        """Lockstep: end the run when the command of the current sample never comes."""
+        quiet = self.liveness.silence(time.monotonic())
+        if quiet is not None and not self.done:
+            self.fail(f'no command for the sample of t = {self.plant.t:.2f} s within '
+                      f'{self.liveness.timeout:g} s: the controller, or the planner it waits '
+                      f'for, stopped answering')
+
     def advance(self, tau_u: float, tau_r: float) -> None:
         """Integrate one period with the command; publish the next sample or finish."""
+        if self.mode == 'lockstep':
+            self.liveness.answered(time.monotonic())
         self.held = self._checked(tau_u, tau_r)
-        self.plant.step(*self.held)
+        if not self.integrate(self.held):
+            return
         if self.plant.k >= self.steps:
             self.done = True
         else:
@@ -222,9 +278,9 @@ class PlantNode(Node):
         """Wait until the last samples are acknowledged and report the counters."""
         pubs = [p for p in (self.pub_odom, self.pub_clock, self.pub_truth) if p is not None]
         finish_publishers(pubs)
-        truth = f' {self.pub_truth.topic_name}={self.plant.k}' if self.pub_truth else ''
+        truth = f' {self.pub_truth.topic_name}={self.samples}' if self.pub_truth else ''
         self.get_logger().info(f'published {self.pub_odom.topic_name}={self.published} '
-                               f'{self.pub_clock.topic_name}={self.plant.k}{truth}')
+                               f'{self.pub_clock.topic_name}={self.samples}{truth}')
         if self.dropped:
             self.get_logger().info(f'odometry samples dropped by the sensor model: '
                                    f'{self.dropped}')
@@ -232,11 +288,15 @@ class PlantNode(Node):
         bad = {k: v for k, v in self.counts.items() if v}
         if bad:
             self.get_logger().warning(f'finished with {bad}')
+        if self.failure is not None:  # last, so that the tail of the log names it
+            self.get_logger().error(f'run ended at step {self.plant.k} of {self.steps}: '
+                                    f'{self.failure}')
 
 
 def main(args=None) -> int:
     """Run the plant node."""
-    return run_node(PlantNode, args)
+    code = own_arguments(args, 'ship_plant', 'plant', __file__, __doc__.splitlines()[0])
+    return run_node(PlantNode, args) if code is None else code
 
 
 if __name__ == '__main__':

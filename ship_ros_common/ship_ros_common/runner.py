@@ -40,20 +40,47 @@ def declare_runner_parameters(node) -> tuple:
     return executor, profile_dir
 
 
-#: How often a spinning loop looks at its nodes' ``done`` flags [s of wall time]. In between,
-#: the executor dispatches every callback without coming back to Python. A loop so ends at
-#: most this much later than its last step (shut-down, not stepping).
+#: How often a spinning loop looks at its nodes' ``done`` flags, and calls its ``between``
+#: [s of steady time], busy or idle. A loop so ends at most this much later than its last step
+#: (shut-down, not stepping).
 DONE_POLL = 0.05
 
 
 def spin_until_done(executor, nodes, between=None) -> None:
-    """Spin until every node's ``done`` is true; call between() at every look (if given)."""
+    """Spin until every node is done, or one has failed; call between() at every look.
+
+    A node has failed when it is ``done`` with a non-zero ``exit_code`` (the simulated ship
+    diverged, the reference cannot go on): the others, which wait for it, would never be.
+
+    A steady-clock timer on the first node completes a new future every DONE_POLL, and the
+    executor spins until that future is done: it returns to this loop while callbacks keep
+    coming. A timeout alone would not do: rclpy's EventsExecutor returns from
+    ``spin_until_future_complete(f, timeout_sec)`` only once its queue is empty after the
+    timeout, which in an in-process lockstep run (every callback queues the next) is at the
+    end of the run. A new future per look, because SingleThreadedExecutor adds a done
+    callback to the future at every callback it dispatches: one future for the whole loop
+    would grow by every callback of the run.
+    """
+    from rclpy.clock import Clock, ClockType
     from rclpy.task import Future
-    never = Future()
-    while not all(n.done for n in nodes):
-        executor.spin_until_future_complete(never, timeout_sec=DONE_POLL)
-        if between is not None:
-            between()
+    nodes = list(nodes)
+    tick = [Future()]
+
+    def on_tick():
+        tick[0].set_result(True)
+
+    timer = nodes[0].create_timer(DONE_POLL, on_tick,
+                                  clock=Clock(clock_type=ClockType.STEADY_TIME))
+    try:
+        while not all(n.done for n in nodes) and \
+                not any(n.done and getattr(n, 'exit_code', 0) for n in nodes):
+            executor.spin_until_future_complete(tick[0], timeout_sec=DONE_POLL)
+            tick[0] = Future()
+            if between is not None:
+                between()
+    finally:
+        timer.cancel()
+        nodes[0].destroy_timer(timer)
 
 
 def run_node(factory, args=None) -> int:
@@ -94,6 +121,14 @@ def run_node(factory, args=None) -> int:
         return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130
+    except Exception as exc:  # noqa: B902 - a failed node ends with one line, its cause last
+        import traceback
+        traceback.print_exc()
+        why = ' (a subscriber has stopped taking messages)' if 'publish' in str(exc) else ''
+        name = node.get_name() if node is not None else 'node'
+        print(f'{name}: failed: {type(exc).__name__}: {str(exc).splitlines()[0]}{why}',
+              file=sys.stderr, flush=True)
+        return 1
     finally:
         if node is not None:
             if hasattr(node, 'safe_stop'):  # a vessel driver: zero thrust, whatever happened

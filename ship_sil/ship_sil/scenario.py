@@ -14,17 +14,52 @@ as ``base:`` and override any subset of keys.
 """
 
 from dataclasses import dataclass, replace
+import math
 from pathlib import Path as FilePath
 
 from ship_controller.backstepping import Gains
 from ship_core.config import ConfigError, from_dict, param, to_dict, validate
-from ship_core.limits import ActuatorLimits
+from ship_core.limits import ActuatorLimits, MAX_POSITION, MAX_SPEED, MAX_YAW_RATE
 from ship_core.model import ShipParams
 from ship_planner.paths import Path, path_from_dict, Sinusoid
 from ship_planner.planner import check_feasible, initial_gamma, ReferenceInitial
 from ship_plant.environment import OdometryNoise
 from ship_plant.mismatch import ModelMismatch
 from ship_plant.plant import Disturbance, ShipState
+
+#: Longest scenario name: it goes into bag and file names (a campaign adds ``_<run id>``).
+NAME_MAX = 64
+
+
+def _check_name(name: str) -> None:
+    if not name or len(name) > NAME_MAX or not all(c.isalnum() or c in '-_' for c in name):
+        shown = repr(name) if len(name) <= NAME_MAX else f'{name[:20]!r}... ({len(name)} long)'
+        raise ConfigError(f'name: use letters, digits, "-" and "_" only, 1 to {NAME_MAX} of '
+                          f'them, got {shown}')
+
+
+def _check_path_plausible(path, duration: float) -> None:
+    """Refuse a path whose reference the controller would refuse (ship_core.limits).
+
+    Sampled at check_feasible's times, after it (which refuses derivatives that overflow):
+    position, speed and course rate within the bounds of a plausible state, so that a run
+    is not refused sample by sample.
+    """
+    n = max(1000, int(duration / 0.1))
+    for i in range(n + 1):
+        t = duration * i / n
+        x, xd, xdd, _, y, yd, ydd, _ = path.derivatives(t)
+        vp = math.hypot(xd, yd)
+        rate = abs(xd * ydd - yd * xdd) / (vp * vp) if vp > 0.0 else 0.0
+        for what, value, bound, unit, fix in (
+                ('position', max(abs(x), abs(y)), MAX_POSITION, 'm from the origin',
+                 'keep it nearer the origin'),
+                ('speed v_p', vp, MAX_SPEED, 'm/s', 'make it slower'),
+                ('course rate', rate, MAX_YAW_RATE, 'rad/s', 'make its turns wider or slower')):
+            if not value <= bound:
+                raise ConfigError(f'path: its {what} reaches {value:.3g} {unit} at t = {t:.2f} '
+                                  f's, beyond the plausible {bound:g} (the controller refuses '
+                                  f'such a reference); {fix}')
 
 
 @dataclass(frozen=True)
@@ -53,8 +88,7 @@ class Scenario:
 
     def __post_init__(self):
         validate(self)
-        if not all(c.isalnum() or c in '-_' for c in self.name) or not self.name:
-            raise ConfigError(f'name: use letters, digits, "-" and "_" only, got {self.name!r}')
+        _check_name(self.name)
         steps = self.duration * self.control_rate
         if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
             raise ConfigError(f'duration: {self.duration:g} s is not a whole number of control '
@@ -64,11 +98,16 @@ class Scenario:
             raise ConfigError(f'limits.delay: {self.limits.delay:g} s is not a whole number of '
                               f'control periods at {self.control_rate:g} Hz')
         check_feasible(self.model, self.path, 0.0, self.duration)
+        _check_path_plausible(self.path, self.duration)
         # Fails with ConfigError when the initial reference velocities contradict the path.
         initial_gamma(self.model, self.path, 0.0, self.reference_initial)
 
     @staticmethod
     def _parse_path(value, where):
+        # (path_from_dict looks kind up in a dict: a list or mapping there is unhashable.)
+        if isinstance(value, dict) and 'kind' in value and not isinstance(value['kind'], str):
+            raise ConfigError(f'{where}.kind: must be one of sinusoid, line, circle, got '
+                              f'{value["kind"]!r}')
         return path_from_dict(value, where)
 
     @property
@@ -127,6 +166,8 @@ def set_field(data: dict, dotted: str, value) -> None:
 
     Raises ConfigError, naming the key and the fields known there, when there is no such field.
     """
+    if not isinstance(dotted, str):
+        raise ConfigError(f'{dotted!r}: not a scenario field; name one like gains.k')
     *parents, leaf = dotted.split('.')
     d = data
     for p in parents:
@@ -146,7 +187,7 @@ def scenario_from_dict(data: dict, where: str = '') -> Scenario:
     data = dict(data)
     base = data.pop('base', None)
     if base is not None:
-        if base not in BUILTIN:
+        if not isinstance(base, str) or base not in BUILTIN:
             raise ConfigError(f'{where}base: must be one of {", ".join(BUILTIN)}, got {base!r}')
         data = _merge(BUILTIN[base].to_dict(), data)
     return from_dict(Scenario, data, where)
@@ -160,24 +201,43 @@ def load_scenario(name_or_file: str) -> Scenario:
     if name_or_file in BUILTIN:
         return BUILTIN[name_or_file]
     path = FilePath(name_or_file)
-    if not path.suffix and not path.exists():
+    try:
+        exists = path.exists()
+    except OSError:  # e.g. a name too long to be a file
+        exists = False
+    if not path.suffix and not exists:
         raise ConfigError(f'scenario {name_or_file!r}: not a built-in scenario '
                           f'({", ".join(BUILTIN)}) and no such file')
-    import yaml
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConfigError(f'{path}: cannot read the scenario file ({exc.strerror})') from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, 'problem_mark', None)
-        at = f' at line {mark.line + 1}' if mark else ''
-        raise ConfigError(f'{path}: not valid YAML{at}') from None
+    data = load_yaml_file(path, 'scenario file')
     try:
         scenario = scenario_from_dict(data if data is not None else {})
     except ConfigError as exc:
         raise ConfigError(f'{path}: {exc}') from None
     if 'name' not in (data or {}):
-        scenario = scenario.with_(name=path.stem.replace('.', '_'))
+        name = ''.join(c if c.isalnum() or c in '-_' else '_' for c in path.stem)
+        scenario = scenario.with_(name=name[:NAME_MAX] or 'custom')
     return scenario
+
+
+def load_yaml_file(path: FilePath, what: str):
+    """Return the data of a YAML file (UTF-8, or UTF-16 with its byte order mark).
+
+    :raises ConfigError: in one line naming the file: unreadable, not text, not valid YAML
+    """
+    from ship_sil import yaml_io
+    import yaml
+    try:
+        raw = FilePath(path).read_bytes()
+    except OSError as exc:
+        raise ConfigError(f'{path}: cannot read the {what} ({exc.strerror})') from None
+    try:
+        return yaml_io.load(raw)
+    except yaml.reader.ReaderError as exc:
+        raise ConfigError(f'{path}: not a text file (byte {exc.position} is not UTF-8 or '
+                          f'UTF-16 text); save the {what} as UTF-8 YAML') from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        at = f' at line {mark.line + 1}' if mark else ''
+        raise ConfigError(f'{path}: not valid YAML{at}') from None
+    except RecursionError:
+        raise ConfigError(f'{path}: not valid YAML (nested too deeply)') from None

@@ -40,6 +40,7 @@ from ship_ros_common.runner import run_node
 from ship_ros_common.stamps import NS_PER_S
 from ship_ros_common.topics import (QOS_DATA, QOS_LATEST, TOPIC_COMMAND, TOPIC_NMEA_STATUS,
                                     TOPIC_ODOM)
+from ship_ros_common.usage import own_arguments
 
 from ship_vessel_driver.estimator import NavigationEstimator
 from ship_vessel_driver.nmea import Command, command_sentence, DEFAULT_DATUM, LocalFrame
@@ -227,8 +228,11 @@ class NmeaDriverNode(Node):
 
 
 def main(args=None) -> int:
-    """Run the driver until Ctrl-C or SIGTERM."""
-    return run_node(NmeaDriverNode, args)
+    """Run the driver until Ctrl-C or SIGTERM; --help prints its usage and parameters."""
+    code = own_arguments(args, 'ship_vessel_driver', 'nmea_driver', __file__,
+                         __doc__.splitlines()[0] + ' Runs until Ctrl-C or SIGTERM (zero thrust '
+                         'is sent on the way out); see docs/vessel_driver.md.')
+    return run_node(NmeaDriverNode, args) if code is None else code
 
 
 if __name__ == '__main__':

@@ -34,7 +34,6 @@ def _clean(x):
 
 def main(argv=None) -> int:
     """Analyse the bag of the command line; return the exit code (2: bad input, one line)."""
-    from ship_sil.analysis.figures import figures
     p = argparse.ArgumentParser(prog='analyze_bag.py', description=__doc__.splitlines()[0])
     p.add_argument('bag', type=Path)
     p.add_argument('--out', type=Path, help='output directory (default: BAG/analysis)')
@@ -61,6 +60,18 @@ def main(argv=None) -> int:
     except OSError as exc:
         print(f'analyze_bag: cannot create {out}: {exc.strerror}', file=sys.stderr)
         return 2
+    try:
+        paths = report(args, runs, out)
+    except OSError as exc:  # e.g. the disk filled up while writing
+        print(f'analyze_bag: cannot write into {out}: {exc.strerror or exc}', file=sys.stderr)
+        return 1
+    print(f'analyze_bag: wrote {out / "metrics.json"} and {len(paths)} figures in {out}')
+    return 0
+
+
+def report(args, runs, out: Path) -> list:
+    """Write metrics.json (and the comparison) and the figures; print the summary."""
+    from ship_sil.analysis.figures import figures  # matplotlib: only when drawing
     ms = [metrics(r, args.position_threshold, args.heading_threshold, args.transient)
           for r in runs]
     (out / 'metrics.json').write_text(json.dumps(_clean(ms[0]), indent=2) + '\n')
@@ -80,5 +91,4 @@ def main(argv=None) -> int:
         print(f'\n{"metric":<44}{"a":>14}{"b":>14}{"b - a":>14}')
         for k, a, b, d in rows:
             print(f'{k:<44}{a:14.6g}{b:14.6g}{d:14.6g}')
-    print(f'analyze_bag: wrote {out / "metrics.json"} and {len(paths)} figures in {out}')
-    return 0
+    return paths

@@ -10,15 +10,16 @@ and reference, not taken from the controller's diagnostics, so a bag from any co
 (or a real vessel) is analysed the same way.
 """
 
+from array import array
 from dataclasses import dataclass
 import math
 from pathlib import Path
 
 import numpy as np
 from ship_core.frames import yaw_from_quaternion
+from ship_sil import yaml_io
 from ship_sil.analysis.tracking import heading_errors, settling_time
-from ship_sil.bags.mcap_io import bag_metadata, BagError, read_messages
-import yaml
+from ship_sil.bags.mcap_io import bag_metadata, BagError, stream_messages
 
 #: Topic suffixes a bag must have to be analysed, and those used when present.
 REQUIRED = ('odom', 'reference', 'cmd_wrench')
@@ -72,56 +73,100 @@ def yaw_of(q) -> float:
     return yaw_from_quaternion(q.x, q.y, q.z, q.w)
 
 
+def _numbers(msg):
+    """Return the numbers of a message that the analysis uses, or None for its stamp only."""
+    if hasattr(msg, 'twist'):  # nav_msgs/Odometry: (x, y, yaw, u, v, r)
+        p, t = msg.pose.pose, msg.twist.twist
+        return (p.position.x, p.position.y, yaw_of(p.orientation), t.linear.x, t.linear.y,
+                t.angular.z)
+    if hasattr(msg, 'wrench'):  # geometry_msgs/WrenchStamped: (tau_u, tau_r)
+        return msg.wrench.force.x, msg.wrench.torque.z
+    if hasattr(msg, 'x_e'):  # ControllerDiagnostics
+        return (msg.x_e, msg.y_e, msg.psi_e, msg.z_u, msg.z_v, msg.z_r, msg.v4,
+                float(msg.saturated))
+    if hasattr(msg, 'tau_u'):  # ReferenceState: (x, y, yaw, u, v, r, tau_u, tau_r, step)
+        return msg.x, msg.y, msg.yaw, msg.u, msg.v, msg.r, msg.tau_u, msg.tau_r, msg.step
+    return None
+
+
+class _Columns:
+    """One topic as it is read: stamps and rows of numbers in compact arrays."""
+
+    def __init__(self):
+        self.stamps = array('q')
+        self.values = array('d')
+        self.width = 0
+
+    def add(self, ts: int, numbers) -> None:
+        self.stamps.append(ts)
+        if numbers is not None:
+            self.width = len(numbers)
+            self.values.extend(numbers)
+
+    def arrays(self) -> tuple:
+        """Return (stamps ns, rows) as numpy arrays."""
+        stamps = np.frombuffer(self.stamps, dtype=np.int64) if self.stamps else \
+            np.empty(0, dtype=np.int64)
+        if not self.width:  # a topic of stamps only
+            return stamps, np.empty((len(stamps), 0))
+        return stamps, np.frombuffer(self.values, dtype=float).reshape(-1, self.width)
+
+
+def _at(stamps: np.ndarray, rows: np.ndarray, keys: np.ndarray):
+    """Return the rows stamped keys, or None when one of keys has none."""
+    idx = np.searchsorted(stamps, keys)
+    idx = np.minimum(idx, len(stamps) - 1) if len(stamps) else idx
+    if not len(stamps) or not np.array_equal(stamps[idx], keys):
+        return None
+    return rows[idx]
+
+
 def load_run(bag: Path) -> Run:
-    """Read a bag into a Run.
+    """Read a bag into a Run, streamed: a few numbers per message, so long bags fit.
 
     :raises BagError: when bag is not a bag or lacks odometry, reference or commands
     """
     bag = Path(bag)
-    msgs = read_messages(bag)
-    names = {s: find_topic(msgs, s) for s in REQUIRED}
-    names.update({s: find_topic(msgs, s, required=False) for s in OPTIONAL})
-    odom = dict(msgs[names['odom']])
-    ref = dict(msgs[names['reference']])
-    cmd = dict(msgs[names['cmd_wrench']])
-    diag = dict(msgs[names['controller/diagnostics']]) if names['controller/diagnostics'] \
-        else {}
+    cols = {}
+    for topic, ts, msg in stream_messages(bag, announce=True):
+        c = cols.get(topic) or cols.setdefault(topic, _Columns())
+        if msg is not None:
+            c.add(ts, _numbers(msg))
+    names = {s: find_topic(cols, s) for s in REQUIRED}
+    names.update({s: find_topic(cols, s, required=False) for s in OPTIONAL})
+    data = {s: _sorted(*cols[t].arrays()) for s, t in names.items() if t}
+    (odom_t, odom), (ref_t, ref), (cmd_t, cmd) = (data[s] for s in REQUIRED)
     # Each commanded odometry sample with the newest reference not later than it: the rule of
     # the controller (the same stamp in lockstep; an external vessel stamps its own times).
-    ref_keys = np.array(sorted(ref), dtype=np.int64)
-    answered = np.array(sorted(set(odom) & set(cmd)), dtype=np.int64)
-    idx = np.searchsorted(ref_keys, answered, side='right') - 1
-    keys, ref_of = answered[idx >= 0].tolist(), ref_keys[idx[idx >= 0]].tolist()
-    if not keys:
+    answered = np.intersect1d(odom_t, cmd_t)
+    idx = np.searchsorted(ref_t, answered, side='right') - 1
+    keys, ref_of = answered[idx >= 0], idx[idx >= 0]
+    if not len(keys):
         raise BagError(f'{bag}: no control step has odometry, reference and command together')
-    nan8 = [math.nan] * 8
-
-    def rows(msgs):
-        return np.array([[o.pose.pose.position.x, o.pose.pose.position.y,
-                          yaw_of(o.pose.pose.orientation), o.twist.twist.linear.x,
-                          o.twist.twist.linear.y, o.twist.twist.angular.z] for o in msgs])
-
-    state = rows(odom[k] for k in keys)
-    truth = None
-    if names['odom/ground_truth']:
-        true = dict(msgs[names['odom/ground_truth']])
-        if all(k in true for k in keys):
-            truth = rows(true[k] for k in keys)
-    refs = np.array([[r.x, r.y, r.yaw, r.u, r.v, r.r, r.tau_u, r.tau_r]
-                     for r in (ref[k] for k in ref_of)])
-    cmds = np.array([[c.wrench.force.x, c.wrench.torque.z] for c in (cmd[k] for k in keys)])
-    diags = np.array([[d.x_e, d.y_e, d.psi_e, d.z_u, d.z_v, d.z_r, d.v4, float(d.saturated)]
-                      if d is not None else nan8 for d in (diag.get(k) for k in keys)])
+    state, cmds = _at(odom_t, odom, keys), _at(cmd_t, cmd, keys)
+    refs = ref[ref_of, :8]
+    diags = np.full((len(keys), 8), math.nan)
+    if 'controller/diagnostics' in data:
+        diag_t, diag = data['controller/diagnostics']
+        found = np.isin(keys, diag_t)
+        if found.any():
+            diags[found] = _at(diag_t, diag, keys[found])
+    truth = _at(*data['odom/ground_truth'], keys) if 'odom/ground_truth' in data else None
     custom = bag_metadata(bag)
-    scenario = yaml.safe_load(custom['scenario']) if 'scenario' in custom else {}
+    scenario = yaml_io.load(custom['scenario']) if 'scenario' in custom else {}
     # t = 0 is reference sample 0: sim time 0 in a SIL run, the vessel's start in an external one
-    first = ref[int(ref_keys[0])]
-    period = float(np.median(np.diff(ref_keys))) if len(ref_keys) > 1 else 0.0
-    origin = int(ref_keys[0]) - int(round(first.step * period))
-    stamps = {t: (np.array([ts for ts, _ in v], dtype=np.int64) - origin) * 1e-9
-              for t, v in msgs.items()}
-    return Run(bag, scenario, (np.array(keys, dtype=np.int64) - origin) * 1e-9, state, refs,
-               cmds, diags, stamps, truth)
+    period = float(np.median(np.diff(ref_t))) if len(ref_t) > 1 else 0.0
+    origin = int(ref_t[0]) - int(round(ref[0, 8] * period))
+    stamps = {t: (np.sort(cols[t].arrays()[0]) - origin) * 1e-9 for t in cols}
+    return Run(bag, scenario, (keys - origin) * 1e-9, state, refs, cmds, diags, stamps, truth)
+
+
+def _sorted(stamps: np.ndarray, rows: np.ndarray) -> tuple:
+    """Return (stamps, rows) in stamp order, the last of equal stamps kept."""
+    order = np.argsort(stamps, kind='stable')
+    stamps, rows = stamps[order], rows[order]
+    last = np.append(stamps[1:] != stamps[:-1], True) if len(stamps) else np.zeros(0, bool)
+    return stamps[last], rows[last]
 
 
 def topic_stats(times: np.ndarray) -> dict:

@@ -21,7 +21,7 @@ from rosgraph_msgs.msg import Clock
 from ship_ros_common.stamps import to_time
 from ship_ros_common.topics import QOS_DATA, TOPIC_CLOCK
 from ship_sil.bags.recorder import message_class
-import yaml
+from ship_sil.yaml_io import load
 
 
 def qos_from_dict(d: dict) -> QoSProfile:
@@ -77,26 +77,29 @@ class Player(Node):
 
 def recorded_qos(bag: Path) -> dict:
     """Return {topic: offered_qos_profiles} from a bag's metadata.yaml."""
-    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    info = load((bag / 'metadata.yaml').read_bytes())['rosbag2_bagfile_information']
     out = {}
     for t in info.get('topics_with_message_count', []):
         q = t['topic_metadata'].get('offered_qos_profiles') or []
-        out[t['topic_metadata']['name']] = yaml.safe_load(q) if isinstance(q, str) else q
+        out[t['topic_metadata']['name']] = load(q) if isinstance(q, str) else q
     return out
 
 
 def play(args) -> int:
     """Replay the bag; return the exit code."""
     from rosbags.highlevel import AnyReader
-    from ship_sil.bags.mcap_io import bag_metadata, BagError
+    from ship_sil.bags.mcap_io import bag_metadata, BagError, reader_errors, unreadable
     bag = Path(args.bag)
     try:
         bag_metadata(bag)
         qos = recorded_qos(bag)
         reader = AnyReader([bag])
         reader.open()
-    except (BagError, Exception) as exc:  # noqa: B902 - any unreadable bag: one line
+    except BagError as exc:
         print(f'play_bag: {exc}', file=sys.stderr)
+        return 2
+    except Exception as exc:  # noqa: B902 - any unreadable bag: one line
+        print(f'play_bag: {unreadable(bag, exc)}', file=sys.stderr)
         return 2
     conns = [c for c in reader.connections if c.topic != TOPIC_CLOCK or args.no_clock]
     if args.topics:
@@ -146,6 +149,10 @@ def play(args) -> int:
     except KeyboardInterrupt:
         print(f'play_bag: stopped after {sent} messages', file=sys.stderr)
         return 130
+    except reader_errors() as exc:  # a damaged chunk further in
+        print(f'play_bag: {unreadable(bag, exc)} (stopped after {sent} messages)',
+              file=sys.stderr)
+        return 2
     finally:
         reader.close()
         node.destroy_node()

@@ -33,8 +33,10 @@ from ship_ros_common.parameters import declare_simple
 from ship_ros_common.runner import declare_runner_parameters, make_executor
 from ship_ros_common.startup import ReadySignal
 from ship_ros_common.topics import QOS_DATA, TOPIC_DIAGNOSTICS, TOPIC_REFERENCE
+from ship_ros_common.usage import own_arguments
 
-from ship_sil.bags.mcap_io import BagWriter, qos_dicts
+from ship_sil.bags.mcap_io import BagError, BagWriter, disk_full_text, is_disk_full
+from ship_sil.bags.mcap_io import qos_dicts, seal
 
 _STAMP = struct.Struct('<iI')  # builtin_interfaces/Time after the 4-byte CDR (LE) header
 
@@ -63,7 +65,7 @@ class RecorderNode(Node):
         from rcl_interfaces.msg import ParameterDescriptor
         from rclpy.parameter import Parameter
         self.declare_parameter('topics', Parameter.Type.STRING_ARRAY, ParameterDescriptor(
-            name='topics', read_only=True, description="topics to record, each as "
+            name='topics', read_only=True, description='topics to record, each as '
             "'name|package/msg/Type' (relative names resolve in the node's namespace)"))
         topics = self.get_parameter('topics').value
         output = declare_simple(self, 'output', '', 'bag directory to create (required)')
@@ -77,7 +79,7 @@ class RecorderNode(Node):
         self.ready = ReadySignal(self) if declare_simple(
             self, 'announce_ready', False, 'say on sil/ready when every subscription has '
             'matched its publisher') else None
-        self.entries = []  # [subscription, type, channel id or None, count, _kind()]
+        self.entries = []  # see below
         self.diag_raw = None
         self.clock_ns = None
         self.origin_ns = None  # stamp of the first reference: t = 0 of a run without /clock
@@ -88,7 +90,9 @@ class RecorderNode(Node):
             i = len(self.entries)
             sub = self.create_subscription(cls, name, lambda data, i=i: self.on_message(i, data),
                                            QOS_DATA, raw=True)
-            self.entries.append([sub, type_name, None, 0, _kind(sub.topic_name, type_name)])
+            # [subscription, type, channel id, count, kind, stamp of the newest message]
+            self.entries.append([sub, type_name, None, 0, _kind(sub.topic_name, type_name),
+                                 None])
         self.total = 0
         # Wall times of the loop's first step (the first /clock; the first message of a run
         # without /clock) and of the last message: the reported stepping time, nothing else.
@@ -117,6 +121,7 @@ class RecorderNode(Node):
         entry = self.entries[i]
         self.writer.write(self._channel(i), data, ns, ns, entry[3])
         entry[3] += 1
+        entry[5] = ns
         self.total += 1
         kind = entry[4]
         if self.first_wall is None and (kind == 'clock' or not self.has_clock):
@@ -139,7 +144,9 @@ class RecorderNode(Node):
             t = max(0.0, (self.diag_ns - self.origin_ns) * 1e-9)
         else:
             t = 0.0
-        out = {'t': t, 'n': self.total}
+        # The newest stamp per topic [s]: what names the node that stopped when a run stalls.
+        out = {'t': t, 'n': self.total,
+               'last': {e[0].topic_name: e[5] * 1e-9 for e in self.entries if e[5] is not None}}
         if self.diag_raw is not None:
             from ship_interfaces.msg import ControllerDiagnostics
             d = deserialize_message(self.diag_raw, ControllerDiagnostics)
@@ -171,8 +178,40 @@ class RecorderNode(Node):
                 'last_message': self.last_wall}
 
 
+def stop_on_full_disk(writer: BagWriter) -> int:
+    """Keep what a writer whose disk is full has written: end its bag in place; return 1.
+
+    Says so in one line on stderr: the directory, what is free, what the bag keeps (or,
+    when even ending it in place does not fit, where to recover it to).
+    """
+    full = disk_full_text(writer.dir)  # (before the room set aside is given back)
+    writer.abandon()
+    try:
+        report = seal(writer.dir)
+        kept = sum(report['recovered'].values())
+        until = report.get('last_message_ns')
+        what = f'the bag keeps the {kept} messages written before' + \
+            (f' (up to t = {until * 1e-9:.2f} s)' if until is not None else '')
+        line = f'{full}; recording stopped; {what}: {writer.dir}'
+    except BagError as exc:
+        line = f'{full}; recording stopped ({exc})'
+    print(f'recorder: {line}', file=sys.stderr, flush=True)
+    return 1
+
+
 def main(args=None) -> int:
-    """Run the recorder until SIGINT/SIGTERM, then finalise the bag."""
+    """Run the recorder until SIGINT/SIGTERM, then finalise the bag (--help: its usage).
+
+    Exit codes: 0 done, 2 a bad parameter or argument (one line), 1 a failure; a full disk
+    stops the recording, keeps what was written as a valid bag and says so in one line
+    (exit 1).
+    """
+    code = own_arguments(args, 'ship_sil', 'recorder', __file__,
+                         __doc__.splitlines()[0] + ' Runs until SIGINT or SIGTERM, then '
+                         'finishes the bag (run_sil.py starts it for every run).',
+                         required='-p output:=DIR ')
+    if code is not None:
+        return code
     stop = []
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGINT, lambda *_: stop.append(1))
@@ -184,7 +223,7 @@ def main(args=None) -> int:
         executor.add_node(node)
         print(json.dumps({'ready': True}), flush=True)
         last = time.monotonic()
-        while not stop:
+        while not stop and node.writer.full is None:
             node.check_ready()
             executor.spin_once(timeout_sec=0.01 if node.ready and not node.ready.sent
                                else 0.1)
@@ -192,10 +231,18 @@ def main(args=None) -> int:
                 last = time.monotonic()
                 node.writer.flush()
                 print(json.dumps(node.progress()), flush=True)
-        node.drain(executor)
-        print(json.dumps(node.close()), flush=True)
+        if node.writer.full is None:
+            node.drain(executor)
+        try:
+            final = node.close() if node.writer.full is None else None
+        except OSError as exc:
+            if not is_disk_full(exc):
+                raise
+        if node.writer.full is not None:
+            return stop_on_full_disk(node.writer)
+        print(json.dumps(final), flush=True)
         return 0
-    except ConfigError as exc:
+    except (ConfigError, BagError) as exc:
         print(f'recorder: bad parameter: {exc}', file=sys.stderr)
         return 2
     except Exception as exc:  # noqa: B902 - report one line, keep the bag closable

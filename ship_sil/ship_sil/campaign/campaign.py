@@ -13,7 +13,7 @@ import shutil
 
 from ship_sil.campaign.runs import METRIC_COLUMNS, verdict, VERDICTS
 from ship_sil.campaign.spec import SpecError
-import yaml
+from ship_sil.yaml_io import dump
 
 
 class Campaign:
@@ -27,23 +27,34 @@ class Campaign:
         index = {'name': self.spec['name'], 'spec': self.spec,
                  'runs': [{'id': r['id'], 'overrides': r['overrides']} for r in self.runs]}
         meta = self.out / 'campaign.json'
-        if meta.exists() and not overwrite:
-            old = json.loads(meta.read_text())
-            if old.get('runs') != json.loads(json.dumps(index['runs'])) or \
+        try:
+            exists = meta.exists()
+            old = json.loads(meta.read_text()) if exists and not overwrite else None
+        except OSError as exc:
+            raise SpecError(f'--out: cannot use {self.out} ({exc.strerror}); choose another '
+                            f'directory') from None
+        except ValueError:
+            raise SpecError(f'--out: {meta} is damaged (not JSON); add --overwrite to start '
+                            f'the campaign afresh, or choose another --out') from None
+        if old is not None:
+            if not isinstance(old, dict) or \
+                    old.get('runs') != json.loads(json.dumps(index['runs'])) or \
                     old.get('spec') != json.loads(json.dumps(self.spec)):
                 raise SpecError(f'--out: {self.out} holds a different campaign; choose another '
                                 f'--out or add --overwrite')
-        elif self.out.exists() and any(self.out.iterdir()) and not overwrite:
+        elif self.out.is_dir() and any(self.out.iterdir()) and not overwrite:
             raise SpecError(f'--out: {self.out} exists and is not a campaign; choose another')
-        elif overwrite and self.out.exists():
-            shutil.rmtree(self.out)
+        elif self.out.exists() and not self.out.is_dir():
+            raise SpecError(f'--out: {self.out} is a file, not a directory; choose another')
         try:
+            if overwrite and self.out.exists():
+                shutil.rmtree(self.out)
             (self.out / 'runs').mkdir(parents=True, exist_ok=True)
             meta.write_text(json.dumps(index, indent=1, sort_keys=True) + '\n')
             for r in self.runs:
                 d = self.out / 'runs' / r['id']
                 d.mkdir(exist_ok=True)
-                (d / 'scenario.yaml').write_text(yaml.safe_dump(r['scenario'], sort_keys=False))
+                (d / 'scenario.yaml').write_text(dump(r['scenario'], sort_keys=False))
         except OSError as exc:
             raise SpecError(f'--out: cannot write {self.out} ({exc.strerror})') from None
 

@@ -2,6 +2,7 @@
 
 import argparse
 import json
+import math
 from pathlib import Path
 import signal
 import sys
@@ -49,6 +50,9 @@ def main(argv) -> int:
     try:
         if args.workers < 1:
             raise SpecError(f'--workers: must be >= 1, got {args.workers}')
+        if not (math.isfinite(args.timeout) and args.timeout > 0):
+            raise SpecError(f'--timeout: must be a positive number of seconds, got '
+                            f'{args.timeout:g}')
         spec = load_spec(args.spec)
         runs = expand(spec, args.spec.resolve().parent)
         out = (args.out or ROOT / 'campaigns' / spec['name']).resolve()

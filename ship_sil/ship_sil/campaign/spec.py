@@ -29,9 +29,12 @@ from pathlib import Path
 import random
 
 from ship_core.config import ConfigError
-import yaml
 
 DISTRIBUTIONS = ('uniform', 'loguniform', 'normal', 'choice')
+BOUNDS = {'position_m': 0.1, 'heading_rad': 0.05}  # the verdict's bounds and their defaults
+#: Longest campaign name: run i's scenario is named <name>_<i:04d> (ship_sil.scenario.NAME_MAX
+#: is 64), with room for ids up to 7 digits.
+NAME_MAX = 56
 
 
 class SpecError(ConfigError):
@@ -70,16 +73,15 @@ def _draw(rng: random.Random, field: str, dist):
 
 def load_spec(path: Path) -> dict:
     """Read and check a campaign spec; return it with defaults filled in."""
+    from ship_sil.scenario import load_yaml_file
     try:
-        spec = yaml.safe_load(Path(path).read_text())
-    except OSError as exc:
-        raise SpecError(f'{path}: cannot read the campaign spec ({exc.strerror})') from None
-    except yaml.YAMLError:
-        raise SpecError(f'{path}: not valid YAML') from None
+        spec = load_yaml_file(path, 'campaign spec')
+    except ConfigError as exc:
+        raise SpecError(str(exc)) from None
     if not isinstance(spec, dict):
         raise SpecError(f'{path}: expected a mapping with name, scenario, grid and/or random')
     known = {'name', 'scenario', 'grid', 'random', 'steady_after', 'bounds', 'lost_m'}
-    unknown = sorted(set(spec) - known)
+    unknown = sorted(str(k) for k in set(spec) - known)
     if unknown:
         raise SpecError(f'{path}: {unknown[0]}: unknown key; allowed: {", ".join(sorted(known))}')
     spec.setdefault('name', Path(path).stem)
@@ -88,18 +90,47 @@ def load_spec(path: Path) -> dict:
     spec.setdefault('random', None)
     spec.setdefault('steady_after', 100.0)
     spec.setdefault('bounds', {})
-    spec['bounds'] = {'position_m': 0.1, 'heading_rad': 0.05, **spec['bounds']}
+    if not isinstance(spec['bounds'], dict) or not set(spec['bounds']) <= set(BOUNDS):
+        raise SpecError(f'bounds: expected a mapping of {" and/or ".join(BOUNDS)} to numbers, '
+                        f'e.g. {{position_m: 0.1, heading_rad: 0.05}}; got {spec["bounds"]!r}')
+    spec['bounds'] = {**BOUNDS, **spec['bounds']}
     spec.setdefault('lost_m', 2.5)
+    for key, value, unit in (('steady_after', spec['steady_after'], 's'),
+                             ('lost_m', spec['lost_m'], 'm'),
+                             *((f'bounds.{k}', v, k.rsplit('_', 1)[1])
+                               for k, v in spec['bounds'].items())):
+        positive = key != 'steady_after'
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                not math.isfinite(value) or value < 0 or (positive and value == 0):
+            raise SpecError(f'{key}: expected a number {">" if positive else ">="} 0 (in {unit}), '
+                            f'got {value!r}')
     name = str(spec['name'])
-    if not name or not all(c.isalnum() or c in '-_' for c in name):
-        raise SpecError(f'name: use letters, digits, "-" and "_" only, got {name!r}')
+    if not name or len(name) > NAME_MAX or not all(c.isalnum() or c in '-_' for c in name):
+        shown = repr(name) if len(name) <= NAME_MAX else f'{name[:20]!r}... ({len(name)} long)'
+        raise SpecError(f'name: use letters, digits, "-" and "_" only, 1 to {NAME_MAX} of them '
+                        f'(run names add _<run id>), got {shown}')
     if not isinstance(spec['grid'], dict) or not all(
             isinstance(v, list) and v for v in spec['grid'].values()):
         raise SpecError('grid: expected a mapping of scenario fields to non-empty lists')
+    for key in spec['grid']:
+        if not isinstance(key, str):
+            raise SpecError(f'grid: {key!r}: not a scenario field; name one like gains.k')
     r = spec['random']
     if r is not None and (not isinstance(r, dict) or not isinstance(r.get('n'), int)
-                          or r['n'] < 1 or not isinstance(r.get('fields', {}), dict)):
+                          or isinstance(r['n'], bool) or r['n'] < 1
+                          or not isinstance(r.get('fields', {}), dict)):
         raise SpecError('random: expected {n: <int >= 1>, seed: <int>, fields: {...}}')
+    if r is not None:
+        unknown = sorted(str(k) for k in set(r) - {'n', 'seed', 'fields'})
+        if unknown:
+            raise SpecError(f'random.{unknown[0]}: unknown key; allowed: fields, n, seed')
+        seed = r.get('seed', 0)
+        if isinstance(seed, bool) or not isinstance(seed, int):
+            raise SpecError(f'random.seed: expected an integer, got {seed!r}')
+        for key in r.get('fields') or {}:
+            if not isinstance(key, str):
+                raise SpecError(f'random.fields: {key!r}: not a scenario field; name one like '
+                                f'gains.k')
     return spec
 
 
@@ -107,6 +138,9 @@ def base_scenario(spec: dict, spec_dir: Path) -> dict:
     """Return the spec's base scenario as plain data."""
     from ship_sil.scenario import load_scenario, scenario_from_dict
     s = spec['scenario']
+    if not isinstance(s, (str, dict)) or not s:
+        raise SpecError(f'scenario: expected a built-in name, a YAML file or a mapping of '
+                        f'scenario keys, got {s!r}')
     if isinstance(s, dict):
         return scenario_from_dict(s, 'scenario.').to_dict()
     if s not in ('paper', 'paper_drag', 'paper_short') and not Path(s).is_absolute():
@@ -144,6 +178,13 @@ def expand(spec: dict, spec_dir: Path) -> list:
                 scenario = scenario_from_dict(data)
             except ConfigError as exc:
                 raise SpecError(f'run {i} ({describe(overrides)}): {exc}') from None
+            last = (scenario.steps - 1) * scenario.period  # the time of the last sample
+            if spec['steady_after'] > last + 1e-9:
+                which = f'run {i} ({describe(overrides)}) lasts' if 'duration' in overrides \
+                    else 'the runs last'
+                raise SpecError(f'steady_after: {spec["steady_after"]:g} s leaves the verdict '
+                                f'no sample to judge: {which} {scenario.duration:g} s (the last '
+                                f'sample at {last:g} s); make it smaller than the duration')
             runs.append({'id': f'{i:04d}', 'overrides': overrides,
                          'scenario': scenario.to_dict()})
     return runs

@@ -16,10 +16,17 @@ import tempfile
 import time
 
 from ship_core.config import ConfigError
-import yaml
+from ship_sil import yaml_io
 
 ROOT = Path(__file__).resolve().parents[3]
 LOG_LEVELS = ('debug', 'info', 'warn', 'error', 'fatal')
+#: A run whose recorder has not reported for this long fails [s of wall time]; it reports
+#: twice a second.
+RECORDER_SILENCE = 10.0
+#: A lockstep or realtime run whose sim time has not moved for this long fails [s].
+STALL_WINDOW = 20.0
+#: The same before the first sample: longer than the plant's start-up timeout (20 s).
+STARTUP_WINDOW = 30.0
 
 
 class UsageError(Exception):
@@ -77,6 +84,7 @@ def parse_args(argv):
 
 def resolve(args):
     """Return (scenario, bag directory or None) for the arguments, or raise UsageError."""
+    from ship_sil.bags.mcap_io import check_bag_path
     from ship_sil.scenario import load_scenario
     scenario = load_scenario(args.scenario)
     if args.duration is not None:
@@ -102,10 +110,50 @@ def resolve(args):
         stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ')
         bag = ROOT / 'bags' / f'{stamp}_{scenario.name}'
     else:
+        if not str(args.out).strip() or args.out == Path('.'):
+            raise UsageError(f'--out: {str(args.out)!r} is not a bag directory; name a new '
+                             f'directory, e.g. --out bags/trial1')
         bag = args.out.resolve()
-    if bag.exists() and not args.overwrite:
-        raise UsageError(f'--out: {bag} exists; choose another directory or add --overwrite')
+    problem = check_bag_path(bag)
+    if problem:
+        raise UsageError(f'--out: {problem}')
+    try:
+        exists = bag.exists() or bag.is_symlink()
+    except OSError as exc:
+        raise UsageError(f'--out: cannot use {bag}: {exc.strerror}') from None
+    if exists:
+        if not args.overwrite:
+            raise UsageError(f'--out: {bag} exists; choose another directory or add '
+                             f'--overwrite')
+        why = not_a_bag(bag)
+        if why:
+            raise UsageError(f'--out: {bag} {why}; --overwrite replaces only a bag of '
+                             f'run_sil.py or an empty directory: choose another directory')
     return scenario, bag
+
+
+#: What a bag directory of run_sil.py may hold besides its .mcap files.
+BAG_ENTRIES = ('metadata.yaml', 'analysis', 'recovery.json')
+
+
+def not_a_bag(path: Path) -> str:
+    """Return why path may not be replaced by --overwrite ('' when it may).
+
+    Only an empty directory, or a bag of this project (its .mcap files, metadata.yaml and
+    what the analysis and recovery add), is replaced; anything else is somebody's data.
+    """
+    if path.is_symlink() or not path.is_dir():
+        return 'is not a directory'
+    if path == ROOT or path in ROOT.parents or Path.cwd() == path or path in Path.cwd().parents:
+        return 'holds the project or the current directory'
+    entries = list(path.iterdir())
+    others = [e.name for e in entries if e.name not in BAG_ENTRIES and e.suffix != '.mcap']
+    if others:
+        return f'is not a bag (it holds {", ".join(sorted(others)[:3])}' + \
+            (' ...)' if len(others) > 3 else ')')
+    if entries and not any(e.suffix == '.mcap' for e in entries):
+        return 'is not a bag (no .mcap file)'
+    return ''
 
 
 def mode_of(args) -> str:
@@ -163,7 +211,7 @@ def _progress_line(progress: dict, duration: float, wall: float) -> str:
 def run(args) -> int:
     """Run one scenario; return the exit code."""
     from ship_sil.run.launch import environment, node_parameters, RunFailed, SilRun
-    from ship_sil.run.launch import software_revision
+    from ship_sil.run.launch import software_revision, STOP_TIMEOUT
 
     def on_term(signum, frame):
         raise Terminated
@@ -177,13 +225,17 @@ def run(args) -> int:
     scenario_file = Path(tmp.name) / 'scenario.yaml'
     try:
         scenario, bag = resolve(args)
-        scenario_file.write_text(yaml.safe_dump(scenario.to_dict(), sort_keys=False))
+        scenario_file.write_text(yaml_io.dump(scenario.to_dict(), sort_keys=False))
         command = plant_command(args, scenario, scenario_file)
         if mode == 'external' and command is None:
             if not wait_for_vessel(args.namespace, args.vessel_timeout):
                 return 1
         if bag is not None:
             create_bag_dir(bag, args.overwrite)
+            from ship_sil.bags.mcap_io import check_free_space, expected_bag_bytes
+            warning = check_free_space(bag.parent, expected_bag_bytes(scenario))
+            if warning:
+                print(f'run_sil: warning: {warning}', file=sys.stderr, flush=True)
     except (ConfigError, UsageError) as exc:
         print(f'run_sil: {exc}', file=sys.stderr)
         return 2
@@ -232,8 +284,8 @@ def run(args) -> int:
             t = sil.progress.get('t', 0.0)
             if t != last_t:
                 last_t, last_change = t, now
-            elif bag is not None and now - last_change > 30.0:
-                raise RunFailed(f'the run stalled at t = {t:.2f} s (no progress for 30 s)')
+            if bag is not None:
+                check_liveness(sil, mode, t, now - last_change, now)
             if tty:
                 sys.stdout.write('\r' + _progress_line(sil.progress, scenario.duration,
                                                        now - t_start))
@@ -252,8 +304,11 @@ def run(args) -> int:
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # let the shut-down finish
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        sil.stop()
+        killed = sil.stop()
         tmp.cleanup()
+    if killed:
+        print(f'run_sil: {", ".join(killed)} did not stop within {STOP_TIMEOUT:g} s of SIGINT; '
+              f'killed', file=sys.stderr)
     if tty:
         sys.stdout.write('\n')
     if bag is not None:
@@ -270,8 +325,53 @@ def run(args) -> int:
         phases = {'bring_up': final['first_step'] - t0,
                   'stepping': final['last_message'] - final['first_step'],
                   'shut_down': t_end - final['last_message'], 'total': t_end - t0}
-    summary(scenario, bag, final.get('final'), phases, sil.reports(), mode)
+    reports = sil.reports()
+    summary(scenario, bag, final.get('final'), phases, reports, mode)
+    missing = incomplete(scenario, final.get('final'), reports, mode, bag is not None)
+    if missing:
+        print(f'run_sil: the run lost data: {missing}', file=sys.stderr)
+        return 1
     return 0
+
+
+def check_liveness(sil, mode: str, t: float, unchanged: float, now: float) -> None:
+    """Raise RunFailed when the recorder went silent or the run stopped moving.
+
+    The recorder reports twice a second whatever happens, so a silence of RECORDER_SILENCE
+    means the recorder itself is stuck; sim time that does not move for STALL_WINDOW (lockstep
+    and realtime; an external vessel's time is the wall clock) means a node of the loop is.
+    """
+    from ship_sil.run.launch import IN_PROCESS, RunFailed
+    if sil.last_report is not None and now - sil.last_report > RECORDER_SILENCE:
+        name = IN_PROCESS if sil.in_process else 'recorder'
+        raise RunFailed(f'the {name} stopped reporting{sil.process_state(name)}: nothing for '
+                        f'{now - sil.last_report:.0f} s (last at t = {t:.2f} s)')
+    # Before sample 0 the plant's own start-up timeout (20 s) names what it waits for.
+    window = STALL_WINDOW if sil.progress.get('last') else STARTUP_WINDOW
+    if unchanged > window and mode != 'external':
+        raise RunFailed(f'the run stalled at t = {t:.2f} s (no progress for {window:g} s): '
+                        f'{sil.stalled_node()}')
+
+
+def incomplete(scenario, recorded, reports, mode: str, record: bool) -> str:
+    """Return what a finished run lost ('' for nothing): its exit code depends on it.
+
+    Every published message must be in the bag (recorded = published per topic), and a
+    simulated run must have reached its end (/clock published once per step).
+    """
+    from ship_ros_common.topics import TOPIC_CLOCK
+    published = reports['published']
+    lost = []
+    if record:
+        for topic, n in sorted((recorded or {}).items()):
+            p = published.get(topic)
+            if p is not None and n < p:
+                lost.append(f'{topic}: {n} of {p} published messages recorded')
+    if mode != 'external':
+        clocks = published.get(TOPIC_CLOCK)
+        if clocks is not None and clocks < scenario.steps:
+            lost.append(f'the plant stopped after {clocks} of {scenario.steps} steps')
+    return '; '.join(lost)
 
 
 def wait_for_vessel(namespace: str, timeout: float) -> bool:
@@ -292,7 +392,7 @@ def wait_for_vessel(namespace: str, timeout: float) -> bool:
 
 def finish_bag(bag: Path, sil, code: int) -> None:
     """Leave a valid bag, or none: recover a bag whose recorder died, drop an empty one."""
-    from ship_sil.bags.mcap_io import BagError, recover
+    from ship_sil.bags.mcap_io import BagError, DiskFullError, seal
     if (bag / 'metadata.yaml').exists():
         if code:
             print(f'run_sil: the bag holds everything recorded until the stop: {bag}',
@@ -301,19 +401,17 @@ def finish_bag(bag: Path, sil, code: int) -> None:
     if not any(bag.glob('*.mcap')):
         shutil.rmtree(bag, ignore_errors=True)  # nothing was recorded: no bag at all
         return
-    work = Path(tempfile.mkdtemp(prefix='.recovering-', dir=bag.parent))
     try:
-        report = recover(bag, work / bag.name)  # same name, so the .mcap is named alike
-        shutil.rmtree(bag)
-        (work / bag.name).rename(bag)
+        report = seal(bag)  # in place: no copy, so it works on a full disk too
         print(f'run_sil: the recorder died; recovered {sum(report["recovered"].values())} '
-              f'messages into a valid bag: {bag}', file=sys.stderr)
-    except BagError as exc:
+              f'messages in place into a valid bag: {bag}', file=sys.stderr)
+    except DiskFullError as exc:
+        print(f'run_sil: the recorder died; {exc}; the bag is left as it is: {bag}',
+              file=sys.stderr)
+    except BagError as exc:  # not one message could be read: there is nothing to keep
         print(f'run_sil: the recorder died and its bag could not be recovered ({exc}); '
               f'removed {bag}', file=sys.stderr)
         shutil.rmtree(bag, ignore_errors=True)
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
 
 
 def summary(scenario, bag, counts, phases, reports, mode='lockstep') -> None:
@@ -328,9 +426,10 @@ def summary(scenario, bag, counts, phases, reports, mode='lockstep') -> None:
         print(f'run_sil: done: {scenario.duration:g} s of reference tracked on the wall clock; '
               f'{phases["total"]:.2f} s in all')
     else:
+        rate = (f' ({scenario.duration / stepping:.1f}x real time, '
+                f'{stepping / steps * 1e3:.3f} ms per step)') if stepping > 0 else ''
         print(f'run_sil: done: {scenario.duration:g} s simulated; stepping took {stepping:.2f} '
-              f's ({scenario.duration / stepping:.1f}x real time, {stepping / steps * 1e3:.3f} '
-              f'ms per step); {phases["total"]:.2f} s in all{split}')
+              f's{rate}; {phases["total"]:.2f} s in all{split}')
     for w in reports['warnings']:
         print(f'  {w}')
     for what, t in reports['timing'].items():

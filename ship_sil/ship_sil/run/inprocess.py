@@ -37,7 +37,8 @@ from ship_planner.planner_node import PlannerNode
 from ship_plant.plant_node import PlantNode
 from ship_ros_common.runner import declare_runner_parameters, make_executor, spin_until_done
 
-from ship_sil.bags.recorder import RecorderNode
+from ship_sil.bags.mcap_io import is_disk_full
+from ship_sil.bags.recorder import RecorderNode, stop_on_full_disk
 
 #: The nodes a run can hold, in the order of the handshake: each one's start() waits for
 #: words from those before it (the recorder and the controller are readers of the planner's
@@ -48,6 +49,10 @@ NODES = (('recorder', RecorderNode), ('controller', ControllerNode),
 
 class Interrupted(Exception):
     """SIGINT or SIGTERM arrived."""
+
+
+class DiskFull(Exception):
+    """The bag's filesystem is full: the recorder has stopped writing."""
 
 
 def _interrupt(signum, frame):
@@ -95,10 +100,30 @@ def spin(nodes: dict, executor) -> None:
         if rec is not None and time.monotonic() - last[0] > 0.5:  # display and flushing only
             last[0] = time.monotonic()
             rec.writer.flush()
+            if rec.writer.full is not None:
+                raise DiskFull  # the recorder has stopped writing: end the run
             print(json.dumps(rec.progress()), flush=True)
 
     spin_until_done(executor, [n for name, n in nodes.items() if name != 'recorder'],
                     progress)
+
+
+def finish_recording(rec, executor) -> int:
+    """Take what is still queued and end the bag; return 1 when the disk was full, else 0.
+
+    A full disk (before or while the bag is ended) keeps what was written, ended in place,
+    and says so in one line (ship_sil.bags.recorder.stop_on_full_disk).
+    """
+    if rec.writer.full is None:
+        try:
+            if executor is not None:
+                rec.drain(executor)
+            print(json.dumps(rec.close()), flush=True)
+            return 0
+        except OSError as exc:
+            if not is_disk_full(exc):
+                raise
+    return stop_on_full_disk(rec.writer)
 
 
 def main(argv=None) -> int:
@@ -138,6 +163,8 @@ def main(argv=None) -> int:
         code = 1
     except Interrupted:
         code = 130
+    except DiskFull:
+        code = 1
     except Exception as exc:  # noqa: B902 - one line, as the recorder's main; the bag closes
         print(f'inprocess: {type(exc).__name__}: {exc}', file=sys.stderr)
         code = 1
@@ -146,9 +173,7 @@ def main(argv=None) -> int:
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         rec = nodes.get('recorder')
         if rec is not None:
-            if executor is not None:
-                rec.drain(executor)
-            print(json.dumps(rec.close()), flush=True)
+            code = finish_recording(rec, executor) or code
         for node in nodes.values():
             node.destroy_node()
         rclpy.try_shutdown()

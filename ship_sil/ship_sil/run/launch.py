@@ -52,6 +52,8 @@ SIM_TIME_NODES = {'lockstep': (), 'realtime': ('controller',), 'external': ()}
 #: /clock subscriptions each node makes itself (the plant's clock_subscribers gate counts them
 #: together with the time sources of SIM_TIME_NODES).
 CLOCK_SUBSCRIPTIONS = {'planner': 1, 'controller': 0, 'recorder': 1}
+#: How long the processes of a run may take to stop after SIGINT before they are killed [s].
+STOP_TIMEOUT = 15.0
 #: Time bases of a run: the simulated plant in lockstep or paced to the wall clock, or an
 #: external vessel (a driver publishing odometry) on the wall clock.
 MODES = ('lockstep', 'realtime', 'external')
@@ -178,6 +180,7 @@ class SilRun:
         self.procs = {}
         self.logs = {}
         self.progress = {}
+        self.last_report = None  # monotonic time of the recorder's newest line
         self.final = None
         order = [n.strip() for n in start_order.split(',') if n.strip()]
         if sorted(order) != sorted(MODULES):
@@ -211,6 +214,7 @@ class SilRun:
             except ValueError:
                 self.logs[name].write(line)
                 continue
+            self.last_report = time.monotonic()
             if 'final' in data:
                 self.final = data
             else:
@@ -254,8 +258,10 @@ class SilRun:
         for name, proc in self.procs.items():
             rc = proc.poll()
             if rc not in (None, 0) or (name in self.services and rc is not None):
+                stopped = [n for n in self.procs if n != name and self.process_state(n)]
+                also = f'; {", ".join(stopped)} had been stopped (SIGSTOP)' if stopped else ''
                 raise RunFailed(f'{name} (pid {proc.pid}) exited with {describe_exit(rc)} '
-                                f'({self.tail(name)})')
+                                f'({self.tail(name)}){also}')
         if all(self.procs[n].poll() == 0 for n in self.loop_nodes()):
             return True
         return None
@@ -289,22 +295,69 @@ class SilRun:
                     out['timing'][what] = json.loads(data)
         return out
 
-    def stop(self, timeout: float = 60.0) -> None:
-        """Stop every process still running (SIGINT, then SIGKILL) and finalise the bag."""
+    def stop(self, timeout: float = STOP_TIMEOUT) -> list:
+        """Stop every process still running and finalise the bag; return the ones killed.
+
+        Each gets SIGINT, and SIGCONT so that a stopped (SIGSTOP) process takes it too: a
+        stopped recorder then still finalises its bag. What has not exited after timeout
+        seconds is killed.
+        """
         for name, proc in self.procs.items():
             if proc.poll() is None:
                 proc.send_signal(signal.SIGINT)
+                proc.send_signal(signal.SIGCONT)
         deadline = time.monotonic() + timeout
+        killed = []
         for name, proc in self.procs.items():
             try:
                 proc.wait(max(0.1, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
+                killed.append(name)
         time.sleep(0.05)  # let the reader thread take the recorder's last line
         for f in self.logs.values():
             f.close()
         self._tmp.cleanup()
+        return killed
+
+    def process_state(self, name: str) -> str:
+        """Return ' (its process is stopped)' for a stopped process, else ''."""
+        proc = self.procs.get(name)
+        try:
+            state = Path(f'/proc/{proc.pid}/stat').read_text().rsplit(')', 1)[1].split()[0]
+        except (AttributeError, OSError, IndexError):
+            return ''
+        return ' (its process is stopped)' if state in ('T', 't') else ''
+
+    def stalled_node(self) -> str:
+        """Name the node a stalled lockstep run waits for, from the newest stamps recorded.
+
+        The plant waits for the command of its newest odometry, the controller for the
+        reference of the same stamp: whichever output is behind names the node that stopped.
+        """
+        last = self.progress.get('last', {})
+        ns = self.namespace.rstrip('/')
+        odom, cmd, ref = (last.get(f'{ns}/{t}') for t in (TOPIC_ODOM, TOPIC_COMMAND,
+                                                          TOPIC_REFERENCE))
+        name = IN_PROCESS if self.in_process else None
+
+        def at(t):
+            return 'none yet' if t is None else f't = {t:.2f} s'
+
+        if odom is None:
+            stopped = [n for n in self.procs if self.process_state(n)]
+            return 'the start-up did not finish (no odometry yet)' + (
+                f'; {", ".join(stopped)} had been stopped (SIGSTOP)' if stopped else '')
+        if ref is None or ref < odom:
+            node, why = 'planner', f'no reference for the odometry of {at(odom)} (newest ' \
+                f'reference: {at(ref)})'
+        elif cmd is None or cmd < odom:
+            node, why = 'controller', f'no command for the odometry of {at(odom)} (newest ' \
+                f'command: {at(cmd)})'
+        else:
+            node, why = 'plant', f'no odometry after the command of {at(cmd)}'
+        return f'the {node} stopped answering{self.process_state(name or node)}: {why}'
 
 
 def wait_for_publisher(topic: str, timeout: float) -> bool:

@@ -31,10 +31,10 @@ from ship_ros_common.startup import ReadyGate
 from ship_ros_common.topics import (QOS_DATA, TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_ODOM,
                                     TOPIC_REFERENCE)
 from ship_sil.analysis.metrics import find_topic
-from ship_sil.bags.mcap_io import bag_metadata, BagError
+from ship_sil.bags.mcap_io import bag_metadata, BagError, reader_errors, unreadable
 from ship_sil.run.launch import environment, node_parameters, write_params_file
 from ship_sil.scenario import scenario_from_dict, set_field
-import yaml
+from ship_sil.yaml_io import dump, load, YAMLError
 
 FIELDS = {
     TOPIC_COMMAND: ('wrench.force.x', 'wrench.torque.z'),
@@ -51,33 +51,45 @@ def _get(msg, path):
 
 def apply_overrides(scenario: dict, settings) -> dict:
     """Return scenario with each 'dotted.key=value' (value parsed as YAML) applied."""
-    out = yaml.safe_load(yaml.safe_dump(scenario))
+    out = load(dump(scenario))
     for item in settings:
         key, sep, value = item.partition('=')
         if not sep:
             raise ConfigError(f'--set {item}: expected key=value, e.g. gains.k=0.05')
         try:
-            set_field(out, key, yaml.safe_load(value))
+            parsed = load(value)
+        except YAMLError:
+            raise ConfigError(f'--set {item}: the value is not valid YAML') from None
+        try:
+            set_field(out, key, parsed)
         except ConfigError as exc:
             raise ConfigError(f'--set {exc}') from None
     return out
 
 
 def load_recording(bag: Path) -> tuple:
-    """Return ({topic: [(stamp ns, raw bytes)]}, namespace) of what re-simulation needs."""
+    """Return ({topic: [(stamp ns, raw bytes)]}, namespace) of what re-simulation needs.
+
+    :raises BagError: in one line for a bag that cannot be read (cut short, its .mcap
+        missing or empty, a damaged chunk) or that lacks a topic re-simulation needs
+    """
     from rosbags.highlevel import AnyReader
     out = {}
-    with AnyReader([bag]) as reader:
-        topics = {c.topic for c in reader.connections}
-        names = {t: find_topic(topics, t) for t in (TOPIC_ODOM, TOPIC_REFERENCE, TOPIC_COMMAND)}
-        names[TOPIC_DIAGNOSTICS] = find_topic(topics, TOPIC_DIAGNOSTICS, required=False)
-        for key, topic in names.items():
-            out[key] = []
-            if topic is None:
-                continue
-            conns = [c for c in reader.connections if c.topic == topic]
-            for _, ns, raw in reader.messages(connections=conns):
-                out[key].append((ns, bytes(raw)))
+    try:
+        with AnyReader([Path(bag)]) as reader:
+            topics = {c.topic for c in reader.connections}
+            names = {t: find_topic(topics, t)
+                     for t in (TOPIC_ODOM, TOPIC_REFERENCE, TOPIC_COMMAND)}
+            names[TOPIC_DIAGNOSTICS] = find_topic(topics, TOPIC_DIAGNOSTICS, required=False)
+            for key, topic in names.items():
+                out[key] = []
+                if topic is None:
+                    continue
+                conns = [c for c in reader.connections if c.topic == topic]
+                for _, ns, raw in reader.messages(connections=conns):
+                    out[key].append((ns, bytes(raw)))
+    except reader_errors() as exc:
+        raise unreadable(bag, exc) from None
     return out, names[TOPIC_ODOM].rsplit('/', 1)[0] or '/'
 
 
@@ -142,8 +154,11 @@ def run(args) -> int:
         if 'scenario' not in custom:
             raise BagError(f'{bag}: the bag does not store its scenario; it was not recorded '
                            f'by run_sil.py')
-        scenario = scenario_from_dict(apply_overrides(yaml.safe_load(custom['scenario']),
-                                                      args.set))
+        try:
+            stored = load(custom['scenario'])
+        except YAMLError:
+            raise BagError(f'{bag}: the scenario stored in the bag is not valid YAML') from None
+        scenario = scenario_from_dict(apply_overrides(stored, args.set))
         recording, namespace = load_recording(bag)
     except (BagError, ConfigError) as exc:
         print(f'resim: {exc}', file=sys.stderr)
@@ -193,8 +208,12 @@ def run(args) -> int:
               f'{", " + str(r["missing"]) + " missing" if r["missing"] else ""}'
               f'{"; max |diff|: " + worst if worst else ""}')
     if args.json:
-        Path(args.json).write_text(json.dumps({'identical': same, 'topics': report},
-                                              indent=2) + '\n')
+        try:
+            Path(args.json).write_text(json.dumps({'identical': same, 'topics': report},
+                                                  indent=2) + '\n')
+        except OSError as exc:
+            print(f'resim: --json: cannot write {args.json} ({exc.strerror})', file=sys.stderr)
+            return 2
     return 1 if (args.fail_on_difference and not same) else 0
 
 

@@ -279,15 +279,18 @@ def parse_args(argv):
 
 def configure(args):
     """Return (emulator, nmea_to, commands_on) for the arguments, or raise ConfigError."""
-    import yaml
     from ship_sil.scenario import load_scenario
+    from ship_sil.yaml_io import load, YAMLError
     scenario = load_scenario(args.scenario)
     fields = {}
     for item in args.set:
         key, sep, value = item.partition('=')
         if not sep:
             raise ConfigError(f'--set: expected FIELD=VALUE, got {item!r}')
-        fields[key.strip()] = yaml.safe_load(value)
+        try:
+            fields[key.strip()] = load(value)
+        except YAMLError:
+            raise ConfigError(f'--set {item}: the value is not valid YAML') from None
     sensors = from_dict(Sensors, fields, '--set ')
     try:
         lat, lon = (float(v) for v in args.datum.split(','))
