@@ -27,14 +27,14 @@ SIMULATION = ('ship_plant', 'ship_sil')
 CORES = {
     'ship_plant': ('plant', 'environment', 'mismatch'),
     'ship_planner': ('paths', 'planner'),
-    'ship_controller': ('backstepping', 'pairing'),
+    'ship_controller': ('backstepping', 'pairing', 'robust'),
     'ship_vessel_driver': ('nmea', 'estimator'),
 }
 #: Imported top-level module -> the package.xml dependency that provides it.
 KEYS = {
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib', 'mcap': 'python3-mcap', 'rosbags': 'python3-rosbags',
-    'distributed': 'python3-distributed',
+    'distributed': 'python3-distributed', 'backports': 'python3-backports-zstd',
 }
 ROS = {'rclpy', 'ament_index_python', 'builtin_interfaces', 'diagnostic_msgs', 'geometry_msgs',
        'nav_msgs', 'rcl_interfaces', 'rosgraph_msgs', 'std_msgs', 'ship_interfaces'}

@@ -1,0 +1,232 @@
+"""Robust tracking law: exact derivatives, estimator convergence, anti-windup (pure core)."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from ship_controller.backstepping import BacksteppingController, LAW_RAISED
+from ship_controller.robust import (crab_reference, EstimatorState, lumped_force,
+                                    robust_law, RobustController, RobustGains, ZERO_ESTIMATE)
+from ship_core.config import ConfigError
+from ship_core.frames import wrap_angle
+from ship_core.limits import ActuatorLimits
+from ship_core.model import ShipParams
+from ship_core.reference import Reference
+from ship_planner.paths import Line, Sinusoid
+from ship_planner.planner import (gamma_rate, initial_gamma, path_kinematics, Planner,
+                                  reference_at, ReferenceInitial)
+from ship_plant.plant import Current, Disturbance, make_derivative, Plant, ShipState
+
+P = ShipParams()
+PATH = Sinusoid()
+INIT = ReferenceInitial(u_r=0.3, v_r=0.03)
+LIMITS = ActuatorLimits()
+# The design model of the exact-derivative test: a constant current and constant body forces,
+# known to the law exactly (the estimator frozen at the truth).
+VX, VY = 0.06, -0.04
+BU, BV, BR = 3.0, -2.0, 0.5
+FROZEN = EstimatorState(VX, VY, BU, BV, BR, 0.01, -0.02, 0.0, 0.0, False)
+
+
+def continuous_loop(gains=RobustGains(), t_end=30.0, state0=(0.12, 2.5, 0.3, 0.1, 0.0, 0.0)):
+    """Run the law continuously (no hold) on the plant in current V and forces b, tightly.
+
+    ODE state: planner sideslip, the crab offsets, the ship state.
+    """
+    dist = Disturbance(current=Current(speed=math.hypot(VX, VY), direction=math.atan2(VY, VX)),
+                       force_x=BU, force_y=BV, moment_z=BR)
+    f = make_derivative(P, dist)
+
+    def evaluate(t, z):
+        ref = reference_at(P, path_kinematics(PATH, t), t, z[0])
+        x, y = z[3], z[4]
+        crab = crab_reference(P, gains, ref, VX, VY, z[1], z[2], x - ref.x, y - ref.y,
+                              FROZEN.integral_x, FROZEN.integral_y)
+        est = FROZEN._replace(course_offset=z[1], sideslip_offset=z[2])
+        return ref, crab, robust_law(P, gains, LIMITS, *z[3:], ref, crab, ref.dr, est)
+
+    def rhs(t, z):
+        _, crab, c = evaluate(t, z)
+        return [gamma_rate(P, path_kinematics(PATH, t), z[0]), crab.course_offset_d,
+                crab.sideslip_offset_d, *f(t, z[3:], c.tau_u, c.tau_r)]
+
+    z0 = [initial_gamma(P, PATH, 0.0, INIT), 0.2, 0.0, *state0]
+    sol = solve_ivp(rhs, (0.0, t_end), z0, rtol=1e-12, atol=1e-12, dense_output=True,
+                    method='DOP853')
+    return lambda t: evaluate(t, sol.sol(t))
+
+
+def fd(series, t, h=1e-4):
+    return (np.asarray(series(t + h)) - np.asarray(series(t - h))) / (2 * h)
+
+
+TIMES = [0.5, 1.5, 4.0, 9.0, 17.0, 28.0]
+
+
+@pytest.fixture(scope='module')
+def loop():
+    return continuous_loop()
+
+
+@pytest.mark.parametrize('t', TIMES)
+def test_virtual_control_derivatives_match_finite_differences(loop, t):
+    d = loop(t)[2].diag
+    num = fd(lambda s: [loop(s)[2].diag.alpha_u, loop(s)[2].diag.alpha_v,
+                        loop(s)[2].diag.alpha_r], t)
+    np.testing.assert_allclose(num, [d.alpha_u_d, d.alpha_v_d, d.alpha_r_d],
+                               rtol=1e-5, atol=1e-7)
+
+
+@pytest.mark.parametrize('t', TIMES)
+def test_crab_reference_derivatives_match_finite_differences(loop, t):
+    """psi_c' = r_c, u_w' = du_w, v_w' = dv_w, and the crab satisfies the sway equation."""
+    crab = loop(t)[1]
+    h = 1e-4
+    psi_d = wrap_angle(loop(t + h)[1].psi - loop(t - h)[1].psi) / (2 * h)
+    u_d, v_d = fd(lambda s: [loop(s)[1].u, loop(s)[1].v], t)
+    np.testing.assert_allclose([psi_d, u_d, v_d], [crab.r, crab.du, crab.dv],
+                               rtol=1e-5, atol=1e-7)
+    sway = P.m22 * crab.dv + P.d22 * crab.v + P.m11 * crab.u * crab.r
+    assert abs(sway) < 1e-9
+
+
+@pytest.mark.parametrize('t', TIMES)
+def test_exact_law_gives_the_designed_surge_error_dynamics(loop, t):
+    """z_u' = -c1 z_u - (R^T X_e)_1 + f_u, in water-relative variables, under current."""
+    g, mu = RobustGains(), P.m11 / P.m22
+    _, crab, c = loop(t)
+    d = c.diag
+    z_u_d = fd(lambda s: loop(s)[2].diag.z_u, t)
+    ex = -d.alpha_u / (g.k + g.k1)
+    f_u = mu * d.z_v * crab.r - g.c4 * d.z_u * d.z_v ** 2
+    assert abs(z_u_d - (-g.c1 * d.z_u - ex + f_u)) < 1e-6
+
+
+def test_without_estimates_it_is_the_papers_exact_law():
+    """V_hat = 0, b_hat = 0, no guidance: the same command as BacksteppingController."""
+    gains = RobustGains(guidance_gain=0.0, observer_gain=0.0, observer_gain_r=0.0,
+                        current_gain=0.0)
+    paper = BacksteppingController(P)
+    g0 = initial_gamma(P, PATH, 0.0, INIT)
+    rng = np.random.default_rng(3)
+    for t in (0.0, 37.0, 120.0):
+        ref = reference_at(P, path_kinematics(PATH, t), t, g0)
+        ctl = RobustController(P, gains)
+        for _ in range(3):
+            state = np.array([ref.x, ref.y, ref.psi, ref.u, ref.v, ref.r])
+            state += rng.normal(0.0, [0.5, 0.5, 0.2, 0.05, 0.02, 0.05])
+            a = paper.compute(*state, ref)
+            b = ctl.compute(*state, ref)
+            np.testing.assert_allclose([b.tau_u, b.tau_r], [a.tau_u, a.tau_r],
+                                       rtol=1e-9, atol=1e-9)
+            np.testing.assert_allclose(b.diag, a.diag, rtol=1e-9, atol=1e-9)
+
+
+def closed_loop(path, dist, seconds, gains=RobustGains(), limits=LIMITS, init=INIT,
+                state=ShipState(x=0.12, y=2.5), every=None):
+    """Run plant, planner and the robust law at 50 Hz; return the controller (and samples)."""
+    dt = 0.02
+    plant = Plant(P, state, dt, disturbance=dist, limits=limits)
+    planner = Planner(P, path, dt, init=init)
+    ctl = RobustController(P, gains, limits, dt=dt)
+    seen = []
+    for k in range(int(round(seconds / dt))):
+        ref = planner.reference()
+        c = ctl.compute(*plant.state, ref)
+        if every is not None:
+            seen.append(every(ctl, c, ref, plant))
+        plant.step(c.tau_u, c.tau_r)
+        planner.advance()
+    return ctl, seen, plant, planner
+
+
+@pytest.mark.parametrize('direction', [-2.5, 0.0, 1.0, 2.2])
+def test_observer_converges_to_a_constant_current(direction):
+    vx, vy = 0.08 * math.cos(direction), 0.08 * math.sin(direction)
+    dist = Disturbance(current=Current(speed=0.08, direction=direction))
+    ctl, _, plant, planner = closed_loop(PATH, dist, 200.0)
+    e = ctl.estimate
+    assert math.hypot(e.current_x - vx, e.current_y - vy) < 2e-3
+    assert abs(e.bias_r) < 0.05
+    ref = planner.reference()
+    assert math.hypot(plant.state[0] - ref.x, plant.state[1] - ref.y) < 0.01
+
+
+def test_observer_explains_constant_forces():
+    """Constant body forces on a straight path are explained by the estimator.
+
+    The yaw moment is estimated as such, surge and sway forces as the equivalent current
+    A(r) R^T V_hat (plus what is left in b_hat).
+    """
+    path = Line(speed=0.3, heading=0.4)
+    dist = Disturbance(force_x=4.0, force_y=3.0, moment_z=1.0)
+    ctl, _, plant, planner = closed_loop(path, dist, 300.0,
+                                         init=ReferenceInitial(equilibrium=True),
+                                         state=ShipState(x=0.5, y=-0.5, psi=0.4))
+    e = ctl.estimate
+    x, y, psi, u, v, r = plant.state
+    g_hat = lumped_force(P, psi, u, v, r, e.current_x, e.current_y)
+    g_0 = lumped_force(P, psi, u, v, r, 0.0, 0.0)
+    explained = (g_hat[0] - g_0[0] + e.bias_u, g_hat[1] - g_0[1] + e.bias_v,
+                 g_hat[2] - g_0[2] + e.bias_r)
+    np.testing.assert_allclose(explained, (4.0, 3.0, 1.0), atol=0.05)
+    ref = planner.reference()
+    assert math.hypot(x - ref.x, y - ref.y) < 0.01
+
+
+def test_anti_windup_keeps_the_integral_bounded_under_tight_limits():
+    """Saturated for long: the integral is frozen while saturated and never exceeds its cap."""
+    gains = RobustGains(ki=0.01, integral_radius=50.0, integral_max=0.05)
+    limits = ActuatorLimits(tau_u_max=8.0, tau_r_max=1.0)
+    dist = Disturbance(current=Current(speed=0.1, direction=2.0))
+
+    def sample(ctl, c, ref, plant):
+        return c.saturated, ctl.estimate
+
+    ctl, seen, _, _ = closed_loop(PATH, dist, 150.0, gains, limits, every=sample)
+    saturated = [s for s, _ in seen]
+    assert sum(saturated) > 100  # the limits do bind
+    frozen = 0
+    for (was_saturated, before), (_, after) in zip(seen, seen[1:]):
+        assert math.hypot(after.integral_x, after.integral_y) <= gains.integral_max + 1e-12
+        assert all(math.isfinite(v) for v in after[:9])
+        assert math.hypot(after.current_x, after.current_y) <= gains.current_max + 1e-12
+        if was_saturated:
+            assert not after.integrating
+            assert (after.integral_x, after.integral_y) == (before.integral_x,
+                                                            before.integral_y)
+            frozen += 1
+    assert frozen > 100
+    assert any(s.integrating for _, s in seen)  # it does integrate when not saturated
+
+
+def test_the_law_is_deterministic_and_a_failed_call_changes_nothing():
+    dist = Disturbance(current=Current(speed=0.05, direction=1.0))
+    runs = []
+    for _ in range(2):
+        _, seen, _, _ = closed_loop(PATH, dist, 20.0,
+                                    every=lambda ctl, c, ref, plant: (c, ctl.estimate))
+        runs.append(seen)
+    assert runs[0] == runs[1]
+    ctl = RobustController(P)
+    good = Reference(0.0, 0.0, 0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 21.0, 0.0)
+    ctl.compute(0.1, 0.0, 0.0, 0.3, 0.0, 0.0, good)
+    before = (ctl.estimate, ctl.crab, ctl._last)
+    # A reference whose sideslip is 90 deg (u_r = 0): the crab reference is singular there.
+    bad = good._replace(t=0.02, u=0.0, v=0.3)
+    out = ctl.safe_compute(0.1, 0.0, 0.0, 0.3, 0.0, 0.0, bad)
+    assert out.failure == LAW_RAISED
+    assert (ctl.estimate, ctl.crab, ctl._last) == before
+
+
+def test_gains_and_periods_are_validated():
+    with pytest.raises(ConfigError):
+        RobustGains(observer_gain=-1.0)
+    with pytest.raises(ConfigError):
+        RobustGains(min_water_speed=0.0)
+    with pytest.raises(ConfigError):
+        RobustController(P, RobustGains(observer_gain=60.0), dt=0.02)
+    with pytest.raises(ConfigError):
+        RobustController(P, dt=0.0)
+    assert RobustController(P).estimate == ZERO_ESTIMATE
