@@ -40,3 +40,17 @@ def published_counts(bag: Path) -> dict:
                 topic, n = item.split('=')
                 counts[topic] = int(n)
     return counts
+
+
+def children(pid: int) -> dict:
+    """Return {pid: command line} of the child processes of pid (from /proc)."""
+    out = {}
+    for stat in Path('/proc').glob('[0-9]*/stat'):
+        try:
+            fields = stat.read_text().rsplit(')', 1)[1].split()
+            if int(fields[1]) == pid:
+                out[int(stat.parent.name)] = (stat.parent / 'cmdline').read_bytes().replace(
+                    b'\0', b' ').decode(errors='replace')
+        except (OSError, IndexError, ValueError):
+            continue
+    return out

@@ -15,25 +15,12 @@ import time
 
 from conftest import ROOT
 import pytest
+from sil_helpers import children
 import yaml
 
 pytestmark = pytest.mark.ros
 PROGRESS = re.compile(r'^\[[#.]+\]\s+([0-9.]+)/')
 STEPPING = re.compile(r'stepping took ([0-9.]+) s')
-
-
-def children(pid: int) -> dict:
-    """Return {pid: command line} of the child processes of pid (from /proc)."""
-    out = {}
-    for stat in Path('/proc').glob('[0-9]*/stat'):
-        try:
-            fields = stat.read_text().rsplit(')', 1)[1].split()
-            if int(fields[1]) == pid:
-                out[int(stat.parent.name)] = (stat.parent / 'cmdline').read_bytes().replace(
-                    b'\0', b' ').decode(errors='replace')
-        except (OSError, IndexError, ValueError):
-            continue
-    return out
 
 
 def rss_mb(pid: int) -> float:

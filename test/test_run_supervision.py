@@ -13,23 +13,9 @@ import time
 
 from conftest import ROOT
 import pytest
-from sil_helpers import read_mcap
+from sil_helpers import children, read_mcap
 
 pytestmark = pytest.mark.ros
-
-
-def children(pid: int) -> dict:
-    """Return {pid: command line} of the child processes of pid (from /proc)."""
-    out = {}
-    for stat in Path('/proc').glob('[0-9]*/stat'):
-        try:
-            fields = stat.read_text().rsplit(')', 1)[1].split()
-            if int(fields[1]) == pid:
-                out[int(stat.parent.name)] = (stat.parent / 'cmdline').read_bytes().replace(
-                    b'\0', b' ').decode(errors='replace')
-        except (OSError, IndexError, ValueError):
-            continue
-    return out
 
 
 def start_run(tmp_path, *args) -> subprocess.Popen:

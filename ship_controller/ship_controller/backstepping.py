@@ -193,18 +193,23 @@ class BacksteppingController:
         return Command(tau_u_out, tau_r_out, saturated, diag)
 
     def safe_compute(self, x, y, psi, u, v, r, ref) -> Outcome:
-        """Return the command to send for the state and reference: compute()'s, if usable.
+        """Return the command to send for the state and reference (see :func:`safe`)."""
+        return safe(self.compute, x, y, psi, u, v, r, ref)
 
-        Zero thrust instead when compute() raises an arithmetic error (ZERO_COMMAND: nothing
-        computed; failure LAW_RAISED) or its command is not finite or beyond MAX_EFFORT (its
-        diagnostics kept; failure UNSAFE_COMMAND).
-        """
-        try:
-            c = self.compute(x, y, psi, u, v, r, ref)
-        except (ArithmeticError, ValueError) as exc:  # overflow, math domain error, 1 / 0
-            return Outcome(ZERO_COMMAND, LAW_RAISED, f'{type(exc).__name__}: {exc}')
-        if plausible_command(c.tau_u, c.tau_r):
-            return Outcome(c, None, '')
-        return Outcome(c._replace(tau_u=0.0, tau_r=0.0), UNSAFE_COMMAND,
-                       f'the law gave ({c.tau_u}, {c.tau_r}): '
-                       f'{implausible_command(c.tau_u, c.tau_r)}')
+
+def safe(compute, x, y, psi, u, v, r, ref) -> Outcome:
+    """Return the command a law's compute() gives, if usable: what every law's node sends.
+
+    Zero thrust instead when compute() raises an arithmetic error (ZERO_COMMAND: nothing
+    computed; failure LAW_RAISED) or its command is not finite or beyond MAX_EFFORT (its
+    diagnostics kept; failure UNSAFE_COMMAND).
+    """
+    try:
+        c = compute(x, y, psi, u, v, r, ref)
+    except (ArithmeticError, ValueError) as exc:  # overflow, math domain error, 1 / 0
+        return Outcome(ZERO_COMMAND, LAW_RAISED, f'{type(exc).__name__}: {exc}')
+    if plausible_command(c.tau_u, c.tau_r):
+        return Outcome(c, None, '')
+    return Outcome(c._replace(tau_u=0.0, tau_r=0.0), UNSAFE_COMMAND,
+                   f'the law gave ({c.tau_u}, {c.tau_r}): '
+                   f'{implausible_command(c.tau_u, c.tau_r)}')

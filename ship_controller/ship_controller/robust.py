@@ -170,11 +170,11 @@ from dataclasses import dataclass
 import math
 from typing import NamedTuple, Optional
 
-from ship_controller.backstepping import (Command, Diagnostics, LAW_RAISED, lyapunov_v4,
-                                          Outcome, UNSAFE_COMMAND, ZERO_COMMAND)
+from ship_controller.backstepping import (Command, Diagnostics, lyapunov_v4, Outcome,
+                                          safe)
 from ship_core.config import ConfigError, param, validate
 from ship_core.frames import wrap_angle
-from ship_core.limits import ActuatorLimits, implausible_command, plausible_command
+from ship_core.limits import ActuatorLimits
 from ship_core.model import ShipParams
 
 #: Largest sideslip |gamma| of the crab reference [rad] (its ODE divides by cos(gamma)).
@@ -460,17 +460,5 @@ class RobustController:
         return cmd
 
     def safe_compute(self, x, y, psi, u, v, r, ref) -> Outcome:
-        """Return the command to send: compute()'s if usable, else zero thrust (as the paper's).
-
-        The same failures as BacksteppingController.safe_compute: LAW_RAISED (an arithmetic
-        error inside the law; the state is left unchanged) or UNSAFE_COMMAND.
-        """
-        try:
-            c = self.compute(x, y, psi, u, v, r, ref)
-        except (ArithmeticError, ValueError) as exc:  # overflow, math domain error, 1 / 0
-            return Outcome(ZERO_COMMAND, LAW_RAISED, f'{type(exc).__name__}: {exc}')
-        if plausible_command(c.tau_u, c.tau_r):
-            return Outcome(c, None, '')
-        return Outcome(c._replace(tau_u=0.0, tau_r=0.0), UNSAFE_COMMAND,
-                       f'the law gave ({c.tau_u}, {c.tau_r}): '
-                       f'{implausible_command(c.tau_u, c.tau_r)}')
+        """Return the command to send (backstepping.safe; a raising call changes no state)."""
+        return safe(self.compute, x, y, psi, u, v, r, ref)
