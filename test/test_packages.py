@@ -27,7 +27,7 @@ SIMULATION = ('ship_plant', 'ship_sil')
 CORES = {
     'ship_plant': ('plant', 'environment', 'mismatch'),
     'ship_planner': ('paths', 'planner'),
-    'ship_controller': ('backstepping', 'pairing', 'robust'),
+    'ship_controller': ('backstepping', 'pairing', 'robust', 'laws'),
     'ship_vessel_driver': ('nmea', 'estimator'),
 }
 #: Imported top-level module -> the package.xml dependency that provides it.

@@ -25,6 +25,48 @@
     report_timing: false
     # realtime and external: command zero when odometry or reference is older than this [s]; > 0
     stale_timeout: 0.5
+    controller:
+      # tracking law: paper (eq. (21)-(52)) or robust (current and force estimate, crab-angle reference); one of paper, robust
+      law: paper
+      robust:
+        # yaw-rate error gain c [1/s]; > 0
+        c: 10.0
+        # surge error gain c1 [1/s]; > 0
+        c1: 10.0
+        # cross-term gain c4 of f_u (52) [s/m^2]; >= 0
+        c4: 1.0
+        # pull k_theta of the crab course towards that of the water-relative path velocity [1/s]; >= 0
+        course_gain: 1.0
+        # largest course rate of the crab reference (keeps its sideslip below GAMMA_MAX) [rad/s]; > 0
+        course_rate_max: 0.5
+        # heading gain c_r [1/s]; > 0
+        cr: 3.0
+        # rate L_V at which force estimates become the current estimate [1/s]; >= 0
+        current_gain: 0.5
+        # largest magnitude of the current estimate [m/s]; >= 0
+        current_max: 2.0
+        # kappa_g: the crab course steers towards the path, W_d = W - kappa_g X_e - iota [1/s]; >= 0
+        guidance_gain: 0.1
+        # largest magnitude of the integral term iota [m/s]; >= 0
+        integral_max: 0.2
+        # integrate only while the position error is below [m]; > 0
+        integral_radius: 0.5
+        # position gain k (K = k I) [1/s]; > 0
+        k: 0.03
+        # position gain k1 (K1 = k1 I) [1/s]; >= 0
+        k1: 0.01
+        # integral gain k_i of the position error (d iota / dt = k_i X_e) [1/s^2]; >= 0
+        ki: 0.0
+        # weight q of z_v in V3 = V2 + (q z_v^2 + psi_e^2) / 2 (the paper: 1); the heading answers a sway error by q mu u z_v; > 0
+        kv: 1.0
+        # eps: below this water-relative path speed the crab course rate is limited [m/s]; > 0
+        min_water_speed: 0.02
+        # bandwidth L of the surge and sway force observer [1/s]; >= 0
+        observer_gain: 3.0
+        # bandwidth L of the yaw moment observer [1/s]; >= 0
+        observer_gain_r: 1.0
+        # largest rate at which the crab course turns towards the guidance course [rad/s]; > 0
+        pull_max: 1.0
     gains:
       # yaw-rate error gain c [1/s]; > 0
       c: 10.0

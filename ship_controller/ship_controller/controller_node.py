@@ -32,7 +32,8 @@ import time
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from ship_controller.backstepping import BacksteppingController, Gains, LAW_RAISED
+from ship_controller.backstepping import Gains, LAW_RAISED
+from ship_controller.laws import LawChoice, make_law
 from ship_controller.pairing import (LAW_FAILED, LockstepPairing, OK, RealtimePairing,
                                      REFUSED_ODOMETRY, STALE_ODOMETRY, STALE_REFERENCE,
                                      STALE_WHAT, Watchdog)
@@ -56,7 +57,8 @@ from ship_ros_common.topics import (QOS_DATA, TOPIC_COMMAND, TOPIC_DIAGNOSTICS, 
                                     TOPIC_REFERENCE)
 from ship_ros_common.usage import own_arguments
 
-RECORDS = (('model', ShipParams()), ('gains', Gains()), ('limits', ActuatorLimits()))
+RECORDS = (('model', ShipParams()), ('gains', Gains()), ('limits', ActuatorLimits()),
+           ('controller', LawChoice()))
 #: The core's statuses as ControllerDiagnostics statuses (the same values).
 STATUS = {OK: ControllerDiagnostics.STATUS_OK,
           STALE_ODOMETRY: ControllerDiagnostics.STATUS_STALE_ODOMETRY,
@@ -97,7 +99,8 @@ class ControllerNode(Node):
             declare_record(self, name + '.', default)
             cfg[name] = from_dict(type(default), read_record(self, name + '.', default),
                                   name + '.')
-        self.law = BacksteppingController(cfg['model'], cfg['gains'], cfg['limits'])
+        self.law = make_law(cfg['controller'], cfg['model'], cfg['gains'], cfg['limits'],
+                            1.0 / rate)
         self.period_ns = period_ns(rate)
         self.last_step = int(round(duration * rate)) - 1 if duration else None
         self.pub_cmd = self.create_publisher(WrenchStamped, TOPIC_COMMAND, QOS_DATA)

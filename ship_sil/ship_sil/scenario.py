@@ -18,6 +18,7 @@ import math
 from pathlib import Path as FilePath
 
 from ship_controller.backstepping import Gains
+from ship_controller.laws import LawChoice
 from ship_core.config import ConfigError, from_dict, param, to_dict, validate
 from ship_core.limits import ActuatorLimits, MAX_POSITION, MAX_SPEED, MAX_YAW_RATE
 from ship_core.model import ShipParams
@@ -74,7 +75,9 @@ class Scenario:
     planner_substeps: int = param(1, 'RK4 steps of the planner per control period',
                                   ge=1, le=1000)
     model: ShipParams = param(ShipParams(), 'ship model of the plant, planner and controller')
-    gains: Gains = param(Gains(), 'controller gains')
+    gains: Gains = param(Gains(), 'gains of the paper law')
+    controller: LawChoice = param(LawChoice(), 'tracking law of the controller (paper or '
+                                  'robust) and the gains of the robust law')
     path: Path = param(Sinusoid(), 'reference path {kind: sinusoid|line|circle, ...}')
     reference_initial: ReferenceInitial = param(
         ReferenceInitial(u_r=0.3, v_r=0.03), 'initial reference velocities')

@@ -11,7 +11,7 @@ hold the previous one. The SIL must reproduce these numbers; test/test_sil.py co
 from dataclasses import dataclass
 
 import numpy as np
-from ship_controller.backstepping import BacksteppingController
+from ship_controller.laws import make_law
 from ship_core.frames import measured_yaw
 from ship_planner.planner import Planner
 from ship_plant.environment import OdometrySensor
@@ -55,7 +55,7 @@ def build(scenario: Scenario):
     plant = Plant(s.plant_model, s.initial_state, s.period, s.plant_substeps, s.disturbance,
                   s.limits, seed=s.seed)
     planner = Planner(s.model, s.path, s.period, s.planner_substeps, init=s.reference_initial)
-    controller = BacksteppingController(s.model, s.gains, s.limits)
+    controller = make_law(s.controller, s.model, s.gains, s.limits, s.period)
     return plant, planner, controller
 
 

@@ -108,6 +108,7 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
             **parameter_overrides('model.', s.model),
             **parameter_overrides('gains.', s.gains),
             **parameter_overrides('limits.', s.limits),
+            **parameter_overrides('controller.', s.controller),
         },
     }
     if not sim_time:
