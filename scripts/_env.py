@@ -218,7 +218,12 @@ def _venv_paths() -> dict:
 
 
 def build_interfaces(progress: _Progress, log) -> None:
-    """Build and install ship_interfaces into .venv/overlay with cmake and rosidl."""
+    """Build and install ship_interfaces into .venv/overlay with cmake and rosidl.
+
+    The stamp records the sources as they were when the build began: a file changed during
+    the build makes the next run build again.
+    """
+    digest = interfaces_digest()
     cc, cxx = find_compilers()
     for d in (OVERLAY, BUILD):
         if d.exists():
@@ -241,7 +246,7 @@ def build_interfaces(progress: _Progress, log) -> None:
     for label, cmd in steps:
         if _run_logged(cmd, log, progress, label, env=env) != 0:
             raise SetupError(f'building ship_interfaces failed while {label}; see {LOG}')
-    STAMP.write_text(interfaces_digest() + '\n')
+    STAMP.write_text(digest + '\n')
 
 
 def _site_packages(prefix: Path) -> Path:
@@ -306,8 +311,19 @@ def _sourced_workspace() -> bool:
 
 
 def _set_up_local() -> None:
-    """Make .venv and the overlay usable, building what is missing or stale."""
+    """Make .venv and the overlay usable, building what is missing or stale.
+
+    One set-up at a time: a second process waits for the first (a file lock in log/) and
+    then finds the environment ready.
+    """
+    import fcntl
     LOG_DIR.mkdir(exist_ok=True)
+    with open(LOG_DIR / 'setup.lock', 'w') as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        _set_up_locked()
+
+
+def _set_up_locked() -> None:
     need_venv = not venv_is_complete()
     need_ifaces = need_venv or not STAMP.exists() or \
         STAMP.read_text().strip() != interfaces_digest()

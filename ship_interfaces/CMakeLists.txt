@@ -8,6 +8,7 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ReferenceState.msg"
   "msg/ControllerDiagnostics.msg"
+  "msg/ControllerEstimate.msg"
   DEPENDENCIES std_msgs
 )
 

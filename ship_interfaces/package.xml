@@ -3,7 +3,7 @@
 <package format="3">
   <name>ship_interfaces</name>
   <version>0.1.0</version>
-  <description>Messages of the underactuated-ship SIL autopilot: the planner's reference state with its feedforward and the controller's error-state diagnostics.</description>
+  <description>Messages of the underactuated-ship SIL autopilot: the planner's reference state with its feedforward, the controller's error-state diagnostics and the robust law's estimator state.</description>
   <maintainer email="ship-sil@example.com">Ship SIL maintainers</maintainer>
   <license>Apache-2.0</license>
 

@@ -141,15 +141,21 @@ def test_overwrite_replaces_only_a_bag(tmp_path):
     data = tmp_path / 'data'
     data.mkdir()
     (data / 'keep.txt').write_text('not a bag')
+    fake = tmp_path / 'fake'
+    fake.mkdir()
+    (fake / 'notes.mcap').write_text('a text file, not MCAP')
     for args, cwd in ((('--out', data, '--overwrite'), ROOT), (('--out', ''), ROOT),
                       (('--out', '.', '--overwrite'), tmp_path),
                       (('--out', tmp_path, '--overwrite'), ROOT),
-                      (('--out', tmp_path / ('a' * 300)), ROOT)):
+                      (('--out', tmp_path / ('a' * 300)), ROOT),
+                      (('--out', fake, '--overwrite'), ROOT),
+                      (('--out', str(tmp_path / 'new') + '\nline'), ROOT)):
         proc = run(*args, cwd=cwd)
         assert proc.returncode == 2, (args, proc.stdout, proc.stderr)
         assert len(proc.stderr.strip().splitlines()) == 1 and '--out' in proc.stderr
         assert 'Traceback' not in proc.stderr
     assert (data / 'keep.txt').read_text() == 'not a bag'
+    assert (fake / 'notes.mcap').read_text() == 'a text file, not MCAP'
     bag = tmp_path / 'bag'
     assert run('--out', bag).returncode == 0
     proc = run('--out', bag, '--overwrite')  # a bag of run_sil.py is replaced
@@ -178,3 +184,34 @@ def test_a_hung_controller_ends_a_run_without_a_bag_too(tmp_path):
     err = (tmp_path / 'run.err').read_text()
     assert rc == 1, err
     assert 'no command for the sample of t =' in err and 'controller had been stopped' in err
+
+
+@pytest.mark.parametrize('args,text', (
+    (('--duration', '1e-9'), 'shorter than one control period'),
+    (('--scenario', 'DUP'), "the key 'duration' is given twice"),
+))
+def test_inputs_that_cannot_run_are_refused_before_anything_starts(tmp_path, args, text):
+    dup = tmp_path / 'dup.yaml'
+    dup.write_text('base: paper\nduration: 2\nduration: 4\n')
+    args = [str(dup) if a == 'DUP' else a for a in args]
+    proc = subprocess.run([sys.executable, 'scripts/run_sil.py', *args, '--out',
+                           str(tmp_path / 'bag')], cwd=ROOT, capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 2 and text in proc.stderr, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and 'Traceback' not in proc.stderr
+    assert not (tmp_path / 'bag').exists()
+
+
+@pytest.mark.parametrize('module', ('ship_controller.controller_node',
+                                    'ship_planner.planner_node'))
+def test_ctrl_c_while_a_node_waits_at_start_up_exits_130(tmp_path, module):
+    """A boat-side node waiting for its partners takes Ctrl-C cleanly: 130, no traceback."""
+    from ship_sil.run.isolation import isolated_env
+    proc = subprocess.Popen([sys.executable, '-m', module, '--ros-args', '-p',
+                             'mode:=external'], cwd=ROOT, env=isolated_env(),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    time.sleep(3.0)  # inside its start-up waits (nothing else runs in its ROS domain)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130, out
+    assert 'Traceback' not in out and 'start-up failed' not in out, out

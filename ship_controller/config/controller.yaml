@@ -15,6 +15,8 @@
     diagnostics_subscribers: 0
     # duration of the run; 0 runs until shut down [s]; >= 0
     duration: 0.0
+    # subscribers of controller/estimate to wait for (robust law only); >= 0
+    estimate_subscribers: 0
     # rclpy executor that spins the node; one of events, single
     executor: events
     # lockstep, realtime or external (see the module documentation); one of lockstep, realtime, external

@@ -3,7 +3,9 @@
 Subscribes ``odom`` (nav_msgs/Odometry) and ``reference`` (ship_interfaces/ReferenceState);
 publishes ``cmd_wrench`` (geometry_msgs/WrenchStamped, force.x = tau_u [N], torque.z =
 tau_r [N m]) and ``controller/diagnostics`` (ship_interfaces/ControllerDiagnostics), both
-stamped like the odometry they answer.
+stamped like the odometry they answer; with the robust law (``controller.law: robust``) also
+``controller/estimate`` (ship_interfaces/ControllerEstimate): its estimator's state, one
+message per command, stamped like it.
 
 Pairing odometry with a reference (parameter ``mode``: ``lockstep``, ``realtime`` or
 ``external``) and the watchdog that commands zero thrust when odometry or reference is older
@@ -37,14 +39,14 @@ from ship_controller.laws import LawChoice, make_law
 from ship_controller.pairing import (LAW_FAILED, LockstepPairing, OK, RealtimePairing,
                                      REFUSED_ODOMETRY, STALE_ODOMETRY, STALE_REFERENCE,
                                      STALE_WHAT, Watchdog)
-from ship_controller.ros_messages import (diagnostics_fields, DiagnosticsCdr, watchdog_fields,
-                                          zero_fields)
+from ship_controller.ros_messages import (diagnostics_fields, DiagnosticsCdr, estimate_msg,
+                                          watchdog_fields, zero_fields)
 from ship_core.config import from_dict
 from ship_core.limits import ActuatorLimits
 from ship_core.limits import implausible_state, plausible_state
 from ship_core.model import ShipParams
 from ship_core.reference import plausible_reference
-from ship_interfaces.msg import ControllerDiagnostics, ReferenceState
+from ship_interfaces.msg import ControllerDiagnostics, ControllerEstimate, ReferenceState
 from ship_ros_common.conversions import OdometryCdr, WrenchCdr
 from ship_ros_common.parameters import declare_record, declare_simple, read_record
 from ship_ros_common.reference_messages import ReferenceCdr
@@ -53,8 +55,8 @@ from ship_ros_common.stamps import period_ns
 from ship_ros_common.startup import (finish_publishers, ReadySignal, wait_for_publishers,
                                      wait_for_subscribers)
 from ship_ros_common.timing import Timing
-from ship_ros_common.topics import (QOS_DATA, TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_ODOM,
-                                    TOPIC_REFERENCE)
+from ship_ros_common.topics import (QOS_DATA, TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_ESTIMATE,
+                                    TOPIC_ODOM, TOPIC_REFERENCE)
 from ship_ros_common.usage import own_arguments
 
 RECORDS = (('model', ShipParams()), ('gains', Gains()), ('limits', ActuatorLimits()),
@@ -90,7 +92,10 @@ class ControllerNode(Node):
         self.gates = (declare_simple(self, 'command_subscribers', 1, 'subscribers of '
                                      'cmd_wrench to wait for before the first command', ge=0),
                       declare_simple(self, 'diagnostics_subscribers', 0, 'subscribers of '
-                                     'controller/diagnostics to wait for', ge=0))
+                                     'controller/diagnostics to wait for', ge=0),
+                      declare_simple(self, 'estimate_subscribers', 0, 'subscribers of '
+                                     'controller/estimate to wait for (robust law only)',
+                                     ge=0))
         self.timing = Timing(declare_simple(
             self, 'report_timing', False, 'log the wall time from odometry arrival to '
             'command publication (p50, p99) at the end'))
@@ -106,6 +111,13 @@ class ControllerNode(Node):
         self.pub_cmd = self.create_publisher(WrenchStamped, TOPIC_COMMAND, QOS_DATA)
         self.pub_diag = self.create_publisher(ControllerDiagnostics, TOPIC_DIAGNOSTICS,
                                               QOS_DATA)
+        # The robust law's estimator, as message objects (not on the paper law's path).
+        self.pub_est = None
+        self.est_msg = None
+        if cfg['controller'].law == 'robust':
+            self.pub_est = self.create_publisher(ControllerEstimate, TOPIC_ESTIMATE, QOS_DATA)
+            self.est_msg = ControllerEstimate()
+        self.estimates = 0
         self.sub_ref = None
         # Odometry and references in, commands and diagnostics out, as serialized CDR
         # (ship_ros_common.cdr): the bytes rclpy would make, without its message objects.
@@ -160,7 +172,8 @@ class ControllerNode(Node):
             wait_for_publishers(self.sub_odom, 1)
             self.subscribe_reference()
         wait_for_subscribers(self, ((self.pub_cmd, self.gates[0]),
-                                    (self.pub_diag, self.gates[1])))
+                                    (self.pub_diag, self.gates[1]))
+                             + (((self.pub_est, self.gates[2]),) if self.pub_est else ()))
         if self.ready is not None:  # a simulated plant waits for this (see the handshake)
             wait_for_publishers(self.sub_odom, 1)
             wait_for_publishers(self.sub_ref, 1)
@@ -235,6 +248,7 @@ class ControllerNode(Node):
         self.pub_cmd.publish(self.cmd_cdr.encode(ns, c.tau_u, c.tau_r))
         self.timing.add(time.perf_counter() - self.t_odom)
         self.pub_diag.publish(self.diag_cdr.encode(ns, diagnostics_fields(c, step, status)))
+        self.publish_estimate(ns, step)
         if self.watchdog is not None:
             zeros = self.watchdog.command()
             if zeros is not None:
@@ -245,6 +259,19 @@ class ControllerNode(Node):
         self.pub_cmd.publish(self.cmd_cdr.encode(ns, 0.0, 0.0))
         self.timing.add(time.perf_counter() - self.t_odom)
         self.pub_diag.publish(self.diag_cdr.encode(ns, zero_fields(STATUS[status], step)))
+        self.publish_estimate(ns, step)
+
+    def publish_estimate(self, ns: int, step: int) -> None:
+        """Publish the robust law's estimator state stamped ns (none with the paper law).
+
+        The state after the command of stamp ns: held from the law's last command when the law
+        did not make this one (a refusal, a failure, the watchdog).
+        """
+        if self.pub_est is None:
+            return
+        self.pub_est.publish(estimate_msg(self.law.estimate, self.law.crab, step, ns,
+                                          self.est_msg))
+        self.estimates += 1
 
     def on_watchdog(self) -> None:
         """Command zero while odometry or reference is stale (realtime and external)."""
@@ -259,14 +286,17 @@ class ControllerNode(Node):
         self.pub_cmd.publish(self.cmd_cdr.encode(now, 0.0, 0.0))
         self.pub_diag.publish(self.diag_cdr.encode(now, watchdog_fields(STATUS[zero.status],
                                                                         zero.step)))
+        self.publish_estimate(now, zero.step)
 
     def finish(self) -> None:
         """Wait until the plant and recorder have every command."""
-        finish_publishers((self.pub_cmd, self.pub_diag))
+        finish_publishers((self.pub_cmd, self.pub_diag) + ((self.pub_est,) if self.pub_est
+                                                           else ()))
         n = self.pairing.commands + self.pairing.zero_commands + \
             (self.watchdog.zero_commands if self.watchdog else 0)
+        estimates = f' {self.pub_est.topic_name}={self.estimates}' if self.pub_est else ''
         self.get_logger().info(f'published {self.pub_cmd.topic_name}={n} '
-                               f'{self.pub_diag.topic_name}={n}')
+                               f'{self.pub_diag.topic_name}={n}{estimates}')
         self.timing.report(self, 'odom_to_command')
         counts = {**self.counts, **self.pairing.counts,
                   'refused_odometry': self.pairing.refusals,

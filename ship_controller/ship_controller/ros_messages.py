@@ -3,11 +3,17 @@
 As message objects (diagnostics_msg, watchdog_msg) and as serialized CDR (DiagnosticsCdr,
 what the controller publishes; ship_ros_common.cdr). Both take their fields from
 diagnostics_fields and zero_fields (watchdog_fields).
+
+And of the robust law's estimator (ship_controller.robust: EstimatorState, CrabReference) to
+ship_interfaces/ControllerEstimate: estimate_fields (ESTIMATE_FIELDS), estimate_msg.
 """
 
+from typing import Optional
+
 from ship_controller.backstepping import Command
+from ship_controller.robust import CrabReference, EstimatorState
 from ship_core.frames import WORLD_FRAME
-from ship_interfaces.msg import ControllerDiagnostics
+from ship_interfaces.msg import ControllerDiagnostics, ControllerEstimate
 from ship_ros_common import cdr
 from ship_ros_common.stamps import to_time
 
@@ -74,3 +80,43 @@ def watchdog_msg(status: int, k: int, ns: int,
                  msg: ControllerDiagnostics = None) -> ControllerDiagnostics:
     """Fill (or make) the diagnostics of a watchdog's zero command: errors NaN, status set."""
     return _filled(msg, ns, watchdog_fields(status, k))
+
+
+#: ControllerEstimate after its header, in the order of the message.
+ESTIMATE_FIELDS = ('step', 'current_x', 'current_y', 'bias_u', 'bias_v', 'bias_r',
+                   'integral_x', 'integral_y', 'course_offset', 'sideslip_offset',
+                   'crab_yaw', 'crab_u', 'crab_v', 'crab_r', 'crab_du', 'crab_dv', 'crab_r_ff',
+                   'water_x', 'water_y', 'course_offset_rate', 'sideslip_offset_rate',
+                   'integrating')
+#: CrabReference's fields as ControllerEstimate's (every one of them).
+CRAB_FIELDS = {'psi': 'crab_yaw', 'u': 'crab_u', 'v': 'crab_v', 'r': 'crab_r', 'du': 'crab_du',
+               'dv': 'crab_dv', 'wx': 'water_x', 'wy': 'water_y',
+               'course_offset_d': 'course_offset_rate',
+               'sideslip_offset_d': 'sideslip_offset_rate', 'r_ff': 'crab_r_ff'}
+assert set(CRAB_FIELDS) == set(CrabReference._fields), CRAB_FIELDS
+assert set(ESTIMATE_FIELDS) == {'step', *EstimatorState._fields, *CRAB_FIELDS.values()}
+
+
+def estimate_fields(est: EstimatorState, crab: Optional[CrabReference], k: int) -> tuple:
+    """Return the ESTIMATE_FIELDS of the robust law's state est with crab reference crab.
+
+    k: the control step of the command it belongs to. crab None (no command of the law yet):
+    the crab fields are NaN.
+    """
+    nan = float('nan')
+    c = {CRAB_FIELDS[name]: float(value) for name, value in crab._asdict().items()} \
+        if crab is not None else {}
+    values = {'step': int(k), **{name: float(v) for name, v in est._asdict().items()},
+              'integrating': bool(est.integrating), **c}
+    return tuple(values.get(name, nan) for name in ESTIMATE_FIELDS)
+
+
+def estimate_msg(est: EstimatorState, crab: Optional[CrabReference], k: int, ns: int,
+                 msg: ControllerEstimate = None) -> ControllerEstimate:
+    """Fill (or make) the estimate message of command k stamped ns nanoseconds."""
+    msg = msg or ControllerEstimate()
+    msg.header.stamp = to_time(ns)
+    msg.header.frame_id = WORLD_FRAME
+    for name, value in zip(ESTIMATE_FIELDS, estimate_fields(est, crab, k)):
+        setattr(msg, name, value)
+    return msg

@@ -117,15 +117,24 @@ def run_node(factory, args=None) -> int:
         print(f'{name}: bad parameter: {exc}', file=sys.stderr)
         return 2
     except TimeoutError as exc:
+        if not rclpy.ok():  # Ctrl-C during the start-up's waits
+            return 130
         node.get_logger().error(f'start-up failed: {exc}')
         return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130
     except Exception as exc:  # noqa: B902 - a failed node ends with one line, its cause last
+        if not rclpy.ok():  # Ctrl-C: rclpy shut the context down under a call in progress
+            return 130
+        name = node.get_name() if node is not None else 'node'
+        if isinstance(exc, ImportError) or type(exc).__name__ == 'UnsupportedTypeSupport':
+            print(f'{name}: cannot load a message type ({exc}); with a colcon workspace, '
+                  f'source its install/setup.sh first (it sets LD_LIBRARY_PATH)',
+                  file=sys.stderr, flush=True)
+            return 1
         import traceback
         traceback.print_exc()
         why = ' (a subscriber has stopped taking messages)' if 'publish' in str(exc) else ''
-        name = node.get_name() if node is not None else 'node'
         print(f'{name}: failed: {type(exc).__name__}: {str(exc).splitlines()[0]}{why}',
               file=sys.stderr, flush=True)
         return 1

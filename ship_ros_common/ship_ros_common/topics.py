@@ -10,12 +10,14 @@ topic                         type                              publisher   subs
 ``cmd_wrench``                geometry_msgs/msg/WrenchStamped   controller  plant, recorder
 ``reference``                 ship_interfaces/ReferenceState    planner     controller, rec.
 ``controller/diagnostics``    ship_interfaces/ControllerDiag..  controller  recorder
+``controller/estimate``       ship_interfaces/ControllerEst..   contr. (+)  recorder
 ``/clock``                    rosgraph_msgs/msg/Clock           plant       every node
 ``nmea/status``               diagnostic_msgs/DiagnosticArray   NMEA drv.   recorder
 ``sil/ready``                 std_msgs/msg/String               readers     plant
 ============================  ================================  ==========  ==================
 
 (*) only when the scenario's odometry is imperfect (noise, dropouts): the true state.
+(+) only with the robust law (controller.law: robust): its estimator's state.
 A vessel driver replaces the plant: it publishes ``odom`` on the wall clock and there is no
 ``/clock``.
 
@@ -34,6 +36,7 @@ TOPIC_TRUTH = 'odom/ground_truth'
 TOPIC_COMMAND = 'cmd_wrench'
 TOPIC_REFERENCE = 'reference'
 TOPIC_DIAGNOSTICS = 'controller/diagnostics'
+TOPIC_ESTIMATE = 'controller/estimate'
 TOPIC_CLOCK = '/clock'
 TOPIC_NMEA_STATUS = 'nmea/status'
 TOPIC_READY = 'sil/ready'

@@ -93,6 +93,9 @@ class Scenario:
         validate(self)
         _check_name(self.name)
         steps = self.duration * self.control_rate
+        if round(steps) < 1:
+            raise ConfigError(f'duration: {self.duration:g} s is shorter than one control period '
+                              f'({1.0 / self.control_rate:g} s at {self.control_rate:g} Hz)')
         if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
             raise ConfigError(f'duration: {self.duration:g} s is not a whole number of control '
                               f'periods at {self.control_rate:g} Hz')
@@ -241,6 +244,8 @@ def load_yaml_file(path: FilePath, what: str):
     except yaml.YAMLError as exc:
         mark = getattr(exc, 'problem_mark', None)
         at = f' at line {mark.line + 1}' if mark else ''
-        raise ConfigError(f'{path}: not valid YAML{at}') from None
+        problem = getattr(exc, 'problem', None)
+        raise ConfigError(f'{path}: not valid YAML{at}' + (f': {problem}' if problem else '')) \
+            from None
     except RecursionError:
         raise ConfigError(f'{path}: not valid YAML (nested too deeply)') from None

@@ -44,7 +44,23 @@ def _use_yaml12_floats(cls) -> None:
 
 
 class Loader(yaml.SafeLoader):
-    """PyYAML's SafeLoader, reading floats as YAML 1.2 does (``1e6`` is a number)."""
+    """PyYAML's SafeLoader, reading floats as YAML 1.2 does (``1e6`` is a number).
+
+    A key given twice in one mapping is an error (YAML requires keys to be unique; PyYAML
+    would keep the last value silently).
+    """
+
+    def construct_mapping(self, node, deep=False):
+        """Build a mapping; refuse a key that appears twice in it."""
+        seen = set()
+        for key_node, _ in node.value:
+            if isinstance(key_node, yaml.ScalarNode):
+                key = self.construct_scalar(key_node)
+                if key in seen:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f'the key {key!r} is given twice', key_node.start_mark)
+                seen.add(key)
+        return super().construct_mapping(node, deep)
 
 
 class Dumper(yaml.SafeDumper):

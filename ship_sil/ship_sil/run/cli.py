@@ -110,6 +110,9 @@ def resolve(args):
         stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ')
         bag = ROOT / 'bags' / f'{stamp}_{scenario.name}'
     else:
+        if any(ord(c) < 32 for c in str(args.out)):
+            raise UsageError(f'--out: {str(args.out)!r} holds a control character (a newline?); '
+                             f'name the bag directory in plain characters')
         if not str(args.out).strip() or args.out == Path('.'):
             raise UsageError(f'--out: {str(args.out)!r} is not a bag directory; name a new '
                              f'directory, e.g. --out bags/trial1')
@@ -153,7 +156,20 @@ def not_a_bag(path: Path) -> str:
             (' ...)' if len(others) > 3 else ')')
     if entries and not any(e.suffix == '.mcap' for e in entries):
         return 'is not a bag (no .mcap file)'
+    for e in entries:
+        if e.suffix == '.mcap' and not _is_mcap(e):
+            return f'is not a bag ({e.name} is not an MCAP file)'
     return ''
+
+
+def _is_mcap(path: Path) -> bool:
+    """Tell whether path is an MCAP file (its magic bytes), or empty (a recorder's start)."""
+    try:
+        with open(path, 'rb') as f:
+            head = f.read(8)
+    except OSError:
+        return False
+    return path.is_file() and head in (b'', b'\x89MCAP0\r\n')
 
 
 def mode_of(args) -> str:

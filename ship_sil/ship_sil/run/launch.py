@@ -20,7 +20,8 @@ import time
 
 from ship_ros_common.parameters import parameter_overrides
 from ship_ros_common.topics import (TOPIC_CLOCK, TOPIC_COMMAND, TOPIC_DIAGNOSTICS,
-                                    TOPIC_NMEA_STATUS, TOPIC_ODOM, TOPIC_REFERENCE, TOPIC_TRUTH)
+                                    TOPIC_ESTIMATE, TOPIC_NMEA_STATUS, TOPIC_ODOM,
+                                    TOPIC_REFERENCE, TOPIC_TRUTH)
 from ship_sil.scenario import Scenario
 import yaml
 
@@ -42,6 +43,8 @@ RECORDED = (
 #: Recorded in external mode too: the NMEA driver's counters (an empty channel with other
 #: drivers).
 RECORDED_EXTERNAL = ((TOPIC_NMEA_STATUS, 'diagnostic_msgs/msg/DiagnosticArray'),)
+#: Recorded with the robust law (controller.law: robust) only: its estimator's state.
+RECORDED_ROBUST = ((TOPIC_ESTIMATE, 'ship_interfaces/msg/ControllerEstimate'),)
 #: Nodes whose ROS clock follows /clock (use_sim_time), per mode. Only the realtime controller
 #: reads its node clock (its watchdog); the lockstep loop runs on stamps alone, and the planner
 #: and the recorder read /clock through subscriptions of their own. rclpy's time source adds a
@@ -69,6 +72,7 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
     if mode not in MODES:
         raise ValueError(f'mode must be one of {MODES}, got {mode!r}')
     rec = 1 if record else 0
+    robust = s.controller.law == 'robust'  # the controller publishes its estimate
     sim_time = mode != 'external'  # a simulated plant owns /clock
 
     def uses_sim_time(node):
@@ -105,6 +109,7 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
             **common, 'mode': mode, 'use_sim_time': uses_sim_time('controller'),
             'report_timing': report_timing,
             'command_subscribers': 1 + rec, 'diagnostics_subscribers': rec,
+            'estimate_subscribers': rec if robust else 0,
             **parameter_overrides('model.', s.model),
             **parameter_overrides('gains.', s.gains),
             **parameter_overrides('limits.', s.limits),
@@ -118,6 +123,8 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
             [t for t in RECORDED if t[0] != TOPIC_CLOCK] + list(RECORDED_EXTERNAL)
         if sim_time and s.odometry.active:
             topics.append((TOPIC_TRUTH, 'nav_msgs/msg/Odometry'))
+        if robust:
+            topics += RECORDED_ROBUST
         params['recorder'] = {
             'use_sim_time': uses_sim_time('recorder'),
             'topics': [f'{name}|{tp}' for name, tp in topics],
