@@ -3,11 +3,14 @@
 ``results.csv`` (one row per run, ordered by id, no wall times, so the same campaign gives
 the same table on any engine) and ``summary.json`` are rebuilt from the result files; the
 figures from the table (:mod:`ship_sil.analysis.campaign_figures`). Re-running the same
-command resumes: runs with a result are not run again.
+command resumes: runs with a result are not run again. A directory holds the results of one
+engine (sil or offline; campaign.json names it); :meth:`Campaign.verify` re-runs runs of an
+offline campaign through the SIL and compares their metrics.
 """
 
 import csv
 import json
+import math
 from pathlib import Path
 import shutil
 
@@ -15,16 +18,20 @@ from ship_sil.campaign.runs import METRIC_COLUMNS, verdict, VERDICTS
 from ship_sil.campaign.spec import SpecError
 from ship_sil.yaml_io import dump
 
+#: The largest difference --verify accepts between a run's offline and SIL metrics (m, rad,
+#: N, N m, s).
+VERIFY_TOLERANCE = 1e-6
+
 
 class Campaign:
     """A campaign directory: its runs, their results, the table and the figures."""
 
-    def __init__(self, spec: dict, runs: list, out: Path):
-        self.spec, self.runs, self.out = spec, runs, Path(out)
+    def __init__(self, spec: dict, runs: list, out: Path, engine: str = 'sil'):
+        self.spec, self.runs, self.out, self.engine = spec, runs, Path(out), engine
 
     def prepare(self, overwrite: bool) -> None:
         """Create (or check, to resume) the directory and every run's scenario file."""
-        index = {'name': self.spec['name'], 'spec': self.spec,
+        index = {'name': self.spec['name'], 'spec': self.spec, 'engine': self.engine,
                  'runs': [{'id': r['id'], 'overrides': r['overrides']} for r in self.runs]}
         meta = self.out / 'campaign.json'
         try:
@@ -42,6 +49,10 @@ class Campaign:
                     old.get('spec') != json.loads(json.dumps(self.spec)):
                 raise SpecError(f'--out: {self.out} holds a different campaign; choose another '
                                 f'--out or add --overwrite')
+            if old.get('engine', 'sil') != self.engine:
+                raise SpecError(f'--engine {self.engine}: {self.out} holds the results of '
+                                f'--engine {old.get("engine", "sil")}; choose another --out or '
+                                f'add --overwrite')
         elif self.out.is_dir() and any(self.out.iterdir()) and not overwrite:
             raise SpecError(f'--out: {self.out} exists and is not a campaign; choose another')
         elif self.out.exists() and not self.out.is_dir():
@@ -72,12 +83,70 @@ class Campaign:
                 out.append(r)
         return out
 
-    def task(self, run: dict, timeout: float, in_process: bool = False) -> dict:
-        """Return the worker's task of a run (in_process: run_sil.py --in-process)."""
-        return {'id': run['id'], 'dir': str((self.out / 'runs' / run['id']).resolve()),
+    def task(self, run: dict, timeout: float, in_process: bool = False,
+             engine: str = None, verify: bool = False) -> dict:
+        """Return the worker's task of a run (in_process: run_sil.py --in-process).
+
+        engine: 'sil' or 'offline' (default: the campaign's); verify: the SIL run of an
+        offline campaign's run, in runs/<id>/verify/ (:meth:`verify_dir`).
+        """
+        run_dir = self.verify_dir(run['id']) if verify else self.out / 'runs' / run['id']
+        return {'id': run['id'], 'dir': str(run_dir.resolve()),
                 'steady_after': float(self.spec['steady_after']),
                 'bounds': self.spec['bounds'], 'lost_m': float(self.spec['lost_m']),
-                'timeout': timeout, 'in_process': in_process}
+                'timeout': timeout, 'in_process': in_process,
+                'engine': engine or self.engine, 'campaign': str(self.out.resolve())}
+
+    def verify_dir(self, run_id: str) -> Path:
+        """Return the directory of the SIL run that verifies an offline run."""
+        return self.out / 'runs' / run_id / 'verify'
+
+    def worst(self, n: int) -> list:
+        """Return the n finished runs with the largest position_max_m (not finite first)."""
+        def key(r):
+            v = self.result(r['id'])['metrics']['position_max_m']
+            return -math.inf if v is None or math.isnan(v) else -v
+        done = [r for r in self.runs if (self.result(r['id']) or {}).get('status') == 'ok']
+        return sorted(done, key=key)[:n]
+
+    def prepare_verify(self, runs: list) -> list:
+        """Create runs/<id>/verify/ with the run's scenario; return the runs without a result."""
+        pending = []
+        for r in runs:
+            d = self.verify_dir(r['id'])
+            d.mkdir(exist_ok=True)
+            shutil.copyfile(self.out / 'runs' / r['id'] / 'scenario.yaml', d / 'scenario.yaml')
+            if not (d / 'result.json').exists():
+                pending.append(r)
+        return pending
+
+    def verify(self, runs: list) -> dict:
+        """Compare the offline results of runs with their SIL runs; write verify.json.
+
+        Returns {'runs': [ids], 'status': [ids whose status differs], 'missing': [ids without
+        a SIL result], 'columns': {metric: {'max_abs_diff', 'run'}}}; two infinite values of
+        the same sign, or two NaN, are equal (difference 0).
+        """
+        report = {'runs': [r['id'] for r in runs], 'status': [], 'missing': [],
+                  'columns': {c: {'max_abs_diff': 0.0, 'run': ''} for c in METRIC_COLUMNS}}
+        for r in runs:
+            path = self.verify_dir(r['id']) / 'result.json'
+            if not path.exists():
+                report['missing'].append(r['id'])
+                continue
+            sil, off = json.loads(path.read_text()), self.result(r['id'])
+            if sil['status'] != off['status']:
+                report['status'].append(r['id'])
+                continue
+            for c in METRIC_COLUMNS:
+                d = _difference(off['metrics'].get(c), sil['metrics'].get(c))
+                col = report['columns'][c]
+                if d > col['max_abs_diff']:
+                    col.update(max_abs_diff=d, run=r['id'])
+        tmp = self.out / 'verify.json.tmp'
+        tmp.write_text(json.dumps(report, indent=1) + '\n')
+        tmp.replace(self.out / 'verify.json')
+        return report
 
     def table(self) -> list:
         """Write results.csv and summary.json from the result files; return the rows."""
@@ -91,7 +160,8 @@ class Campaign:
                    'reason': res['reason'], 'seed': r['scenario']['seed']}
             row.update({f: r['overrides'].get(f, '') for f in fields})
             row.update({c: res['metrics'].get(c, '') for c in METRIC_COLUMNS})
-            row['bag'] = f'runs/{r["id"]}/bag' if res['status'] == 'ok' else ''
+            row['bag'] = f'runs/{r["id"]}/bag' if res['status'] == 'ok' and \
+                res.get('engine', 'sil') == 'sil' else ''  # an offline run has no bag
             rows.append(row)
         columns = ['run', 'status', 'verdict', 'reason', 'seed', *fields, *METRIC_COLUMNS,
                    'bag']
@@ -103,8 +173,18 @@ class Campaign:
                 w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items()})
         tmp.replace(self.out / 'results.csv')
         counts = {v: sum(1 for row in rows if row['verdict'] == v) for v in VERDICTS}
-        summary = {'name': self.spec['name'], 'runs': len(self.runs), 'finished': len(rows),
-                   'verdicts': counts, 'bounds': self.spec['bounds'],
+        summary = {'name': self.spec['name'], 'engine': self.engine, 'runs': len(self.runs),
+                   'finished': len(rows), 'verdicts': counts, 'bounds': self.spec['bounds'],
                    'steady_after_s': self.spec['steady_after']}
         (self.out / 'summary.json').write_text(json.dumps(summary, indent=1) + '\n')
         return rows
+
+
+def _difference(a, b) -> float:
+    """Return |a - b|: 0 for equal values (infinities, NaN), inf for None against a number."""
+    if a is None or b is None:
+        return 0.0 if a is b else math.inf
+    if a == b or (math.isnan(a) and math.isnan(b)):
+        return 0.0
+    d = abs(a - b)
+    return math.inf if math.isnan(d) else d

@@ -99,13 +99,18 @@ def interrupt_runs(out: Path) -> None:
     leaves no result, so a resumed campaign redoes it.
     """
     (out / STOP_FILE).touch()
-    for pid_file in (out / 'runs').glob('*/pid'):
+    for pid_file in [*(out / 'runs').glob('*/pid'), *(out / 'runs').glob('*/verify/pid')]:
         try:
             os.kill(int(pid_file.read_text()), signal.SIGTERM)
         except (OSError, ValueError):
             pass
 
 
-def default_workers() -> int:
-    """Return the local pool size: one run per two cores (a run keeps about two busy)."""
+def default_workers(engine: str = 'sil') -> int:
+    """Return the local pool size: one SIL run per two cores (a run keeps about two busy).
+
+    An offline run keeps one core busy: one per core.
+    """
+    if engine == 'offline':
+        return max(1, os.cpu_count() or 1)
     return max(1, (os.cpu_count() or 2) // 2)

@@ -1,10 +1,15 @@
 """One run of a campaign, executed by a worker (a local process or a Dask worker).
 
-Each run is written to ``runs/<id>/scenario.yaml`` and run as its own ``run_sil.py``
-process, which takes a ROS domain of its own; its bag stays in ``runs/<id>/bag``. The worker
-computes the run's metrics from the bag (:mod:`ship_sil.analysis.metrics`) and writes
-``runs/<id>/result.json`` atomically; a run that fails is recorded as failed with the reason
-and the campaign goes on. :func:`verdict` judges a result against the spec's bounds.
+Each run is written to ``runs/<id>/scenario.yaml``. Engine ``sil`` (the default) runs it as
+its own ``run_sil.py`` process, which takes a ROS domain of its own; its bag stays in
+``runs/<id>/bag`` and the worker computes the run's metrics from the bag
+(:mod:`ship_sil.analysis.metrics`). Engine ``offline`` runs the same scenario through the
+offline closed loop (:func:`ship_sil.run.closed_loop.simulate`, the same cores, no ROS) in the
+worker, turns its trajectory into the Run the bag would give
+(:mod:`ship_sil.analysis.offline`) and computes the same metrics with the same function.
+Either way the worker writes ``runs/<id>/result.json`` atomically; a run that fails is
+recorded as failed with the reason and the campaign goes on. :func:`verdict` judges a result
+against the spec's bounds.
 """
 
 import json
@@ -22,21 +27,27 @@ METRIC_COLUMNS = (
     'tau_u_rms_n', 'tau_r_rms_nm', 'time_in_saturation_s', 'position_max_first_third_m',
     'position_max_last_third_m')
 VERDICTS = ('holds', 'degraded', 'lost', 'unstable', 'failed')
+ENGINES = ('sil', 'offline')
 STOP_FILE = '.interrupted'  # in the campaign directory while an interrupted campaign stops
 
 
 def run_one(task: dict) -> dict:
-    """Run one SIL run and write its result.json; return the result.
+    """Run one run (a SIL run, or the offline loop) and write its result.json; return it.
 
     task: {'id', 'dir' (the run's directory), 'steady_after', 'bounds', 'lost_m',
-    'timeout'}; runs/<id>/scenario.yaml must exist. Never raises for a failed run.
+    'timeout', 'engine' ('sil', the default, or 'offline'), 'campaign' (the campaign
+    directory, default dir/../..: where the stop file appears)}; dir/scenario.yaml must
+    exist. Never raises for a failed run.
     """
     run_dir = Path(task['dir'])
     bag = run_dir / 'bag'
     t0 = time.monotonic()
-    if (run_dir.parent.parent / STOP_FILE).exists():  # the campaign was interrupted
+    stop = Path(task.get('campaign') or run_dir.parent.parent) / STOP_FILE
+    if stop.exists():  # the campaign was interrupted
         return {'id': task['id'], 'status': 'interrupted', 'reason': 'not started',
                 'metrics': {}, 'wall_s': 0.0}
+    if task.get('engine', 'sil') == 'offline':
+        return _write(run_dir, _run_offline(task, run_dir), t0)
     cmd = [sys.executable, str(ROOT / 'scripts' / 'run_sil.py'), '--scenario',
            str(run_dir / 'scenario.yaml'), '--out', str(bag), '--overwrite', '--log-dir',
            str(run_dir / 'logs')] + ['--in-process'] * bool(task.get('in_process'))
@@ -47,7 +58,7 @@ def run_one(task: dict) -> dict:
             proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
                                     cwd=ROOT, start_new_session=True)
             (run_dir / 'pid').write_text(str(proc.pid))
-            if (run_dir.parent.parent / STOP_FILE).exists():  # interrupted while starting
+            if stop.exists():  # interrupted while starting
                 proc.terminate()
             try:
                 rc = proc.wait(timeout=task.get('timeout'))
@@ -69,6 +80,11 @@ def run_one(task: dict) -> dict:
         result['reason'] = f'{type(exc).__name__}: {exc}'[:300]
     finally:
         (run_dir / 'pid').unlink(missing_ok=True)
+    return _write(run_dir, result, t0)
+
+
+def _write(run_dir: Path, result: dict, t0: float) -> dict:
+    """Stamp the wall time and write result.json atomically (not for an interrupted run)."""
     result['wall_s'] = round(time.monotonic() - t0, 3)
     if result['status'] != 'interrupted':
         tmp = run_dir / 'result.json.tmp'
@@ -77,10 +93,44 @@ def run_one(task: dict) -> dict:
     return result
 
 
+def _run_offline(task: dict, run_dir: Path) -> dict:
+    """Run the scenario through the offline closed loop; return the result (not written).
+
+    The SIL's outcomes: a run the SIL finishes is ok, with the metrics of the Run its bag
+    would give; one whose simulated ship diverges or whose reference cannot go on (the SIL's
+    plant or planner ends it, exit 1), or whose scenario is refused (run_sil exits 2), failed,
+    with that one line as the reason.
+    """
+    result = {'id': task['id'], 'status': 'failed', 'reason': '', 'metrics': {},
+              'engine': 'offline'}
+    try:
+        from ship_core.config import ConfigError
+        from ship_planner.planner import PlannerError
+        from ship_plant.plant import Diverged
+        from ship_sil.analysis.offline import run_of_trajectory
+        from ship_sil.run.closed_loop import simulate
+        from ship_sil.scenario import load_scenario
+        try:
+            scenario = load_scenario(str(run_dir / 'scenario.yaml'))
+            run = run_of_trajectory(simulate(scenario), scenario)
+        except (ConfigError, Diverged, PlannerError) as exc:
+            result['reason'] = f'offline: {exc}'[:300]
+            return result
+        result.update(status='ok', metrics=_metrics_of(run, task))
+    except Exception as exc:  # noqa: B902 - a campaign records every failure and goes on
+        result['reason'] = f'{type(exc).__name__}: {exc}'[:300]
+    return result
+
+
 def _metrics(bag: Path, task: dict) -> dict:
+    from ship_sil.analysis.metrics import load_run
+    return _metrics_of(load_run(bag), task)
+
+
+def _metrics_of(run, task: dict) -> dict:
+    """Return the campaign's metrics of a Run (from a bag or from the offline loop)."""
     import numpy as np
-    from ship_sil.analysis.metrics import load_run, metrics
-    run = load_run(bag)
+    from ship_sil.analysis.metrics import metrics
     m = metrics(run, task['bounds']['position_m'], task['bounds']['heading_rad'],
                 transient=task['steady_after'])
     a, fin, ce = m['after_transient'], m['final'], m['control_effort']

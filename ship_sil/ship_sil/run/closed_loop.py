@@ -6,6 +6,14 @@ odometry carries it (through the odometry sensor's noise, and yaw through a quat
 :func:`ship_core.frames.measured_yaw`), and the plant integrates one period with that
 command held (zero-order hold). A dropped odometry sample gets no command: the actuators
 hold the previous one. The SIL must reproduce these numbers; test/test_sil.py compares them.
+
+The SIL's rules for what cannot be controlled hold here too: an odometry sample that is not
+plausible (:func:`ship_core.limits.plausible_state`, e.g. a NaN heading) is answered with zero
+thrust (the controller's REFUSED_ODOMETRY), a law that raises or gives an unusable command is
+replaced by zero thrust (``safe_compute``, LAW_FAILED), and a simulated ship whose state
+leaves the plausibility bounds ends the run (:class:`ship_plant.plant.Diverged`, raised with
+the plant node's line; a reference that cannot go on raises
+:class:`ship_planner.planner.PlannerError`, as the planner node ends the run).
 """
 
 from dataclasses import dataclass
@@ -13,9 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 from ship_controller.laws import make_law
 from ship_core.frames import measured_yaw
+from ship_core.limits import plausible_state
 from ship_planner.planner import Planner
 from ship_plant.environment import OdometrySensor
-from ship_plant.plant import Plant
+from ship_plant.plant import Diverged, Plant
 
 from ship_sil.analysis.tracking import heading_errors
 from ship_sil.scenario import Scenario
@@ -27,7 +36,11 @@ class Trajectory:
 
     state: (x, y, psi, u, v, r) of the plant at t_k (the truth); ref: the planner's Reference
     fields; cmd: (tau_u, tau_r) applied during [t_k, t_k+1); diag: the controller's
-    Diagnostics (NaN where the odometry sample was dropped); measured: the odometry.
+    Diagnostics (NaN where the odometry sample was dropped or refused); measured: the odometry
+    (NaN where dropped). commanded: the command the controller sent for sample k (what
+    cmd_wrench carries; before the actuators' delay and rate limits; NaN where dropped);
+    answered: the sample reached the controller and was answered; refused: it was not
+    plausible and was answered with zero thrust (REFUSED_ODOMETRY).
     """
 
     t: np.ndarray
@@ -37,6 +50,9 @@ class Trajectory:
     saturated: np.ndarray
     diag: np.ndarray
     measured: np.ndarray
+    commanded: np.ndarray = None
+    answered: np.ndarray = None
+    refused: np.ndarray = None
 
     @property
     def position_error(self) -> np.ndarray:
@@ -60,8 +76,16 @@ def build(scenario: Scenario):
 
 
 def simulate(scenario: Scenario, steps: int = None) -> Trajectory:
-    """Run the closed loop for steps control steps (default: the scenario's duration)."""
+    """Run the closed loop for steps control steps (default: the scenario's duration).
+
+    :raises Diverged: when the simulated ship's state is or becomes implausible (the SIL's
+        plant ends the run there, exit 1), with the plant node's line
+    :raises PlannerError: when the reference cannot go on (the SIL's planner ends the run)
+    """
     plant, planner, controller = build(scenario)
+    why = plant.divergence()
+    if why is not None:
+        raise Diverged(why)
     sensor = OdometrySensor(scenario.odometry, scenario.seed)
     n = scenario.steps if steps is None else steps
     state = np.empty((n, 6))
@@ -70,6 +94,9 @@ def simulate(scenario: Scenario, steps: int = None) -> Trajectory:
     cmd = np.empty((n, 2))
     sat = np.zeros(n, dtype=bool)
     diag = np.full((n, 15), np.nan)
+    commanded = np.full((n, 2), np.nan)
+    answered = np.zeros(n, dtype=bool)
+    refused = np.zeros(n, dtype=bool)
     held = (0.0, 0.0)  # what the actuators keep when an odometry sample is lost
     for k in range(n):
         state[k] = plant.state
@@ -79,11 +106,21 @@ def simulate(scenario: Scenario, steps: int = None) -> Trajectory:
         if odom is not None:
             x, y, psi, u, v, r = odom
             measured[k] = odom
-            c = controller.compute(x, y, measured_yaw(psi), u, v, r, rk)
-            held = (c.tau_u, c.tau_r)
-            sat[k] = c.saturated
-            diag[k] = c.diag
+            answered[k] = True
+            yaw = measured_yaw(psi)
+            if plausible_state(x, y, yaw, u, v, r):
+                c = controller.safe_compute(x, y, yaw, u, v, r, rk).command
+                held = (c.tau_u, c.tau_r)
+                sat[k] = c.saturated
+                diag[k] = c.diag
+            else:  # the controller node's rule: zero thrust at once (REFUSED_ODOMETRY)
+                held = (0.0, 0.0)
+                refused[k] = True
+            commanded[k] = held
         cmd[k] = plant.step(*held)[:2]
+        why = plant.divergence()
+        if why is not None:  # the plant node ends the run here
+            raise Diverged(why)
         planner.advance()
     t = np.arange(n) * scenario.period
-    return Trajectory(t, state, ref, cmd, sat, diag, measured)
+    return Trajectory(t, state, ref, cmd, sat, diag, measured, commanded, answered, refused)
