@@ -48,7 +48,7 @@
         # largest magnitude of the current estimate [m/s]; >= 0
         current_max: 2.0
         # kappa_g: the crab course steers towards the path, W_d = W - kappa_g X_e - iota [1/s]; >= 0
-        guidance_gain: 0.1
+        guidance_gain: 0.05
         # largest magnitude of the integral term iota [m/s]; >= 0
         integral_max: 0.2
         # integrate only while the position error is below [m]; > 0

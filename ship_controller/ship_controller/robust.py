@@ -215,7 +215,7 @@ class RobustGains:
                             'guidance course', 'rad/s', gt=0.0)
     course_rate_max: float = param(0.5, 'largest course rate of the crab reference (keeps its '
                                    'sideslip below GAMMA_MAX)', 'rad/s', gt=0.0)
-    guidance_gain: float = param(0.1, 'kappa_g: the crab course steers towards the path, '
+    guidance_gain: float = param(0.05, 'kappa_g: the crab course steers towards the path, '
                                  'W_d = W - kappa_g X_e - iota', '1/s', ge=0.0)
     min_water_speed: float = param(0.02, 'eps: below this water-relative path speed the crab '
                                    'course rate is limited', 'm/s', gt=0.0)
