@@ -154,6 +154,7 @@ class PlantNode(Node):
             self.create_timer(self.plant.period, self.on_tick)
         else:
             self.liveness.answered(time.monotonic())
+            self.liveness_k = self.plant.k
             self.create_timer(1.0, self.on_liveness,
                               clock=RosClock(clock_type=ClockType.STEADY_TIME))
 
@@ -219,8 +220,16 @@ class PlantNode(Node):
         return 0.0, 0.0
 
     def on_liveness(self) -> None:
-        """Lockstep: end the run when the command of the current sample never comes."""
-        quiet = self.liveness.silence(time.monotonic())
+        """Lockstep: end the run when the command of the current sample never comes.
+
+        Checked once a second from the step count, so the lockstep step itself does nothing
+        for it.
+        """
+        now = time.monotonic()
+        if self.plant.k != self.liveness_k:
+            self.liveness_k = self.plant.k
+            self.liveness.answered(now)
+        quiet = self.liveness.silence(now)
         if quiet is not None and not self.done:
             self.fail(f'no command for the sample of t = {self.plant.t:.2f} s within '
                       f'{self.liveness.timeout:g} s: the controller, or the planner it waits '
@@ -228,8 +237,6 @@ class PlantNode(Node):
 
     def advance(self, tau_u: float, tau_r: float) -> None:
         """Integrate one period with the command; publish the next sample or finish."""
-        if self.mode == 'lockstep':
-            self.liveness.answered(time.monotonic())
         self.held = self._checked(tau_u, tau_r)
         if not self.integrate(self.held):
             return
