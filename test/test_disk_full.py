@@ -69,8 +69,9 @@ def test_a_run_that_fills_the_disk_keeps_a_valid_bag(small_disk, reference, tmp_
     proc = run_sil('--duration', 200, '--out', bag, '--log-dir', tmp_path / 'logs',
                    check=False, timeout=300)
     assert proc.returncode == 1, proc.stderr
-    assert f'recorder: disk full: {bag} has 0 bytes free; recording stopped; the bag keeps ' \
-        f'the ' in proc.stderr, proc.stderr
+    # (what is free when it is reported depends on the moment: 0 B or a few kB)
+    assert f'recorder: disk full: {bag} has ' in proc.stderr, proc.stderr
+    assert 'free; recording stopped; the bag keeps the ' in proc.stderr, proc.stderr
     assert f'the bag holds everything recorded until the stop: {bag}' in proc.stderr
     log = (tmp_path / 'logs' / 'recorder.log').read_text()
     assert 'Traceback' not in proc.stderr + log and log.count('disk full') == 1, log

@@ -98,7 +98,7 @@ def test_an_in_process_run_with_the_single_executor_does_not_grow(tmp_path):
         if t > 0.0 and len(pids) == 1:
             samples.append((t * 50, rss_mb(pids[0])))
 
-    duration = 400
+    duration = 700  # progress comes every 5 s: enough samples however fast the machine
     code, lines, seen = run_watched(['--in-process', '--executor', 'single', '--duration',
                                      duration, '--out', tmp_path / 'single'], sample)
     assert code == 0, '\n'.join(lines[-40:])
