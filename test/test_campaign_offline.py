@@ -1,11 +1,13 @@
 """The offline campaign engine gives the SIL's results: the same runs, metrics and table.
 
 A handful of the same runs (current, wind, noise with dropouts, model mismatch, both laws)
-through both engines of ship_sil.campaign.runs.run_one: every metric within 1e-6, and the
-Run built from the offline trajectory equal to the one load_run reads from the SIL's bag.
-Refused odometry (zero thrust, the run goes on) and runs the SIL ends (divergence, a reference
-that cannot go on, a bad scenario) end the same way offline. Then campaign.py --engine
-offline --verify on a tiny campaign, on the local pool and on a Dask cluster.
+through both engines of ship_sil.campaign.runs.run_one: every metric within 1e-6 (for the
+robust law those against its own heading reference and against the planner's), and the Run
+built from the offline trajectory equal to the one load_run reads from the SIL's bag (the
+robust law's heading reference too, from controller/estimate). Refused odometry (zero thrust,
+the run goes on; the robust law's estimate held) and runs the SIL ends (divergence, a
+reference that cannot go on, a bad scenario) end the same way offline. Then campaign.py
+--engine offline --verify on a tiny campaign, on the local pool and on a Dask cluster.
 """
 
 import json
@@ -16,7 +18,7 @@ import sys
 from conftest import ROOT
 import numpy as np
 import pytest
-from ship_sil.campaign.runs import METRIC_COLUMNS, run_one
+from ship_sil.campaign.runs import METRIC_COLUMNS, OPTIONAL_COLUMNS, run_one
 from ship_sil.campaign.spec import expand, load_spec
 from ship_sil.yaml_io import dump
 import yaml
@@ -62,10 +64,14 @@ def _both(tmp_path, name, scenario: dict, steady_after=20.0):
     return results
 
 
-def _assert_same_metrics(sil, off):
+def _assert_same_metrics(sil, off, law='paper'):
+    """Assert the same metrics; law: the planner's heading kept alongside for 'robust'."""
     assert sil['status'] == off['status'] == 'ok', (sil['reason'], off['reason'])
-    assert off['engine'] == 'offline' and set(off['metrics']) == set(METRIC_COLUMNS)
-    for c in METRIC_COLUMNS:
+    planner = {'planner_heading_rms_rad', 'planner_heading_max_rad'}
+    assert planner <= set(OPTIONAL_COLUMNS)
+    assert off['engine'] == 'offline' and set(off['metrics']) == set(sil['metrics']) == \
+        set(METRIC_COLUMNS) | (planner if law == 'robust' else set())
+    for c in off['metrics']:
         a, b = sil['metrics'][c], off['metrics'][c]
         assert a == b or abs(a - b) <= 1e-6, (c, a, b)
 
@@ -80,8 +86,9 @@ def test_the_offline_engine_gives_the_sils_metrics_and_run(tmp_path):
     runs = expand(load_spec(path), tmp_path)
     assert [r['scenario']['controller']['law'] for r in runs] == ['paper'] * 2 + ['robust'] * 2
     for r in runs:
+        law = r['scenario']['controller']['law']
         sil, off = _both(tmp_path, r['id'], r['scenario'])
-        _assert_same_metrics(sil, off)
+        _assert_same_metrics(sil, off, law)
         # The Run built from the trajectory is the one load_run reads from the bag.
         scenario = scenario_from_dict(r['scenario'])
         traj = simulate(scenario)
@@ -95,6 +102,16 @@ def test_the_offline_engine_gives_the_sils_metrics_and_run(tmp_path):
             assert np.array_equal(np.isnan(a), np.isnan(b)), field
             assert np.nanmax(np.abs(a - b)) <= 1e-6, field
         assert np.array_equal(mine.diag[:, 7], bag.diag[:, 7])  # saturated
+        # The robust law's own heading reference (controller/estimate's crab_yaw), by which
+        # its heading is judged; the paper law's run has none (no such topic).
+        if law == 'robust':
+            a, b = bag.heading_reference, mine.heading_reference
+            assert a.shape == b.shape == mine.t.shape and not np.isnan(a).any()
+            assert np.abs(a - b).max() <= 1e-6
+            assert np.abs(bag.heading_error - mine.heading_error).max() <= 1e-6
+            assert np.abs(bag.planner_heading_error - mine.planner_heading_error).max() <= 1e-6
+        else:
+            assert bag.heading_reference is None and mine.heading_reference is None
 
 
 @pytest.mark.filterwarnings('ignore:overflow encountered:RuntimeWarning')
@@ -104,12 +121,40 @@ def test_refused_odometry_and_runs_the_sil_ends_end_the_same_way_offline(tmp_pat
     sil, off = _both(tmp_path, 'refused', {'base': 'paper', 'duration': 6,
                                            'odometry': {'heading_sigma': 1.0e+308}}, 2.0)
     _assert_same_metrics(sil, off)
+    # The robust law's node publishes its estimate for a refused sample too, held from its
+    # last command: the heading reference the offline loop records.
+    from ship_sil.analysis.metrics import load_run
+    from ship_sil.analysis.offline import run_of_trajectory
+    robust = {'base': 'paper', 'duration': 6, 'controller': {'law': 'robust'},
+              'odometry': {'heading_sigma': 1.0e+308}}
+    sil, off = _both(tmp_path, 'refused_robust', robust, 2.0)
+    _assert_same_metrics(sil, off, 'robust')
     from ship_sil.run.closed_loop import simulate
     from ship_sil.scenario import scenario_from_dict
     traj = simulate(scenario_from_dict({'base': 'paper', 'duration': 6,
                                         'odometry': {'heading_sigma': 1.0e+308}}))
     assert 10 < traj.refused.sum() < 100 and (traj.commanded[traj.refused] == 0.0).all()
     assert np.isnan(traj.diag[traj.refused]).all()
+    scenario = scenario_from_dict(robust)
+    traj = simulate(scenario)
+    mine = run_of_trajectory(traj, scenario)
+    bag = load_run(tmp_path / 'sil' / 'refused_robust' / 'bag')
+    assert traj.refused.any() and np.array_equal(mine.t, bag.t)
+    a, b = bag.heading_reference, mine.heading_reference
+    assert np.array_equal(np.isnan(a), np.isnan(b)) and np.nanmax(np.abs(a - b)) <= 1e-6
+    # analyze_bag.py writes (and prints) the heading errors of both references for this bag.
+    proc = subprocess.run([sys.executable, 'scripts/analyze_bag.py', str(tmp_path / 'sil' /
+                           'refused_robust' / 'bag'), '--out', str(tmp_path / 'analysis'),
+                           '--transient', '2'],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "against the law's own heading reference" in proc.stdout, proc.stdout
+    m = json.loads((tmp_path / 'analysis' / 'metrics.json').read_text())
+    assert m['heading_reference'] == 'law' and m['transient_s'] == 2.0
+    for key, error in (('heading_max_rad', bag.heading_error),
+                       ('planner_heading_max_rad', bag.planner_heading_error)):
+        assert m['after_transient'][key] == pytest.approx(float(error[bag.t >= 2.0].max()),
+                                                          abs=1e-12)
     # The SIL ends these runs (exit 1, or exit 2 for a refused scenario): failed offline too,
     # with the same one line as the cause.
     for name, scenario, cause in (

@@ -2,7 +2,8 @@
 
 Real processes over real DDS (run_sil.py, one process per node, lockstep), the bag read back
 with mcap and mcap_ros2 (not with the project's code): one estimate per command, stamped like
-it, whose current estimate converges to the true current; the same estimator state as the
+it, whose current estimate converges to the true current across the hull while the surge
+force estimate explains the rest; the same estimator state as the
 law's own when it is given the recorded odometry and references; none with the paper law;
 the same payloads in one process.
 """
@@ -61,19 +62,30 @@ def test_every_command_has_its_estimate_and_the_current_converges(robust_run):
     assert [m.step for _, m, _ in est] == [diag[stamp_ns(m)] for _, m, _ in est]
     assert published_counts(bag)[ESTIMATE] == STEPS
     # The current estimate starts at zero and converges to the true current (0.1 m/s
-    # towards +y): within 0.01 m/s over the last 5 s, not within it at the start.
+    # towards +y) across the hull, within 0.01 m/s over the last 5 s; along the hull (here
+    # mostly along the current: the path runs north at first) the current is a surge force
+    # until the hull turns, and the surge force estimate explains it: -d11 times the
+    # estimate's error along the hull, within 0.1 N.
     true = (0.1 * math.cos(1.5708), 0.1 * math.sin(1.5708))
 
     def error(m):
         return math.hypot(m.current_x - true[0], m.current_y - true[1])
 
+    def along_across(m):
+        ex, ey = m.current_x - true[0], m.current_y - true[1]
+        c, s = math.cos(m.filter_yaw), math.sin(m.filter_yaw)
+        return c * ex + s * ey, -s * ex + c * ey
+
     assert error(est[0][1]) > 0.05
-    assert max(error(m) for _, m, _ in est[-250:]) < 0.01
+    assert max(abs(along_across(m)[1]) for _, m, _ in est[-250:]) < 0.01
+    d11 = 70.0  # the paper's model
+    assert max(abs(m.bias_u + d11 * along_across(m)[0]) for _, m, _ in est[-250:]) < 0.1
     last = est[-1][1]
     fields = ('bias_u', 'bias_v', 'bias_r', 'integral_x', 'integral_y', 'course_offset',
               'sideslip_offset', 'crab_yaw', 'crab_u', 'crab_v', 'crab_r', 'crab_du',
               'crab_dv', 'crab_r_ff', 'water_x', 'water_y', 'course_offset_rate',
-              'sideslip_offset_rate')
+              'sideslip_offset_rate', 'course_pull', 'filter_x', 'filter_y', 'filter_yaw',
+              'filter_u', 'filter_v', 'filter_r')
     assert all(math.isfinite(getattr(last, f)) for f in fields)
     assert not any(m.integrating for _, m, _ in est)  # k_i is 0 by default
 
@@ -94,7 +106,8 @@ def test_the_estimate_is_the_laws_own_state(robust_run):
     crab_names = {'psi': 'crab_yaw', 'u': 'crab_u', 'v': 'crab_v', 'r': 'crab_r',
                   'du': 'crab_du', 'dv': 'crab_dv', 'wx': 'water_x', 'wy': 'water_y',
                   'course_offset_d': 'course_offset_rate',
-                  'sideslip_offset_d': 'sideslip_offset_rate', 'r_ff': 'crab_r_ff'}
+                  'sideslip_offset_d': 'sideslip_offset_rate', 'r_ff': 'crab_r_ff',
+                  'course_pull': 'course_pull', 'sector': 'sector'}
     assert set(crab_names) == set(CrabReference._fields)
     checked = 0
     for _, _, raw in sorted(msgs['/ship/odom'], key=lambda m: m[0]):

@@ -16,7 +16,7 @@ pytestmark = pytest.mark.ros
 
 CROSS_CURRENT = '''base: paper
 name: cross_current
-duration: 60
+duration: 120
 controller: {law: robust}
 disturbance: {current: {speed: 0.1, direction: 1.5708}}
 '''
@@ -33,9 +33,10 @@ def test_the_robust_law_runs_in_the_sil_as_in_the_offline_loop(tmp_path):
     offline = simulate(scenario)
     odom = sorted(msgs['/ship/odom'], key=lambda x: x[0])
     xy = np.array([[m.pose.pose.position.x, m.pose.pose.position.y] for _, m, _ in odom])
-    assert len(xy) == 3000
+    assert len(xy) == 6000
     assert np.abs(xy - offline.state[:, :2]).max() <= 1e-6
-    # In a 0.1 m/s cross-current the robust law holds the path; the paper's law cannot.
+    # In a 0.1 m/s cross-current the robust law holds the path; the paper's law cannot
+    # (offline 2026-12-21: 3.5 mm and 1.9 m over the last 10 s).
     assert offline.position_error[-500:].max() < 0.01
     paper = simulate(scenario.with_(controller=scenario.controller.__class__(law='paper')))
     assert paper.position_error[-500:].max() > 0.5

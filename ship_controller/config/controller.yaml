@@ -31,23 +31,31 @@
       # tracking law: paper (eq. (21)-(52)) or robust (current and force estimate, crab-angle reference); one of paper, robust
       law: paper
       robust:
+        # with a yaw-moment limit, the surge correction counts as far as the bow points along the heading reference, cos(psi_e)^2 (false: fully, as the paper law); one of True, False
+        align_surge: true
+        # the approach speed as a multiple of the path speed (the larger of this and approach_speed); >= 0
+        approach_ratio: 1.0
+        # smallest speed at which a large position error is closed (guidance and surge) [m/s]; > 0
+        approach_speed: 0.3
+        # fastest surge astern through the water the law asks for [m/s]; >= 0
+        astern_speed: 0.1
         # yaw-rate error gain c [1/s]; > 0
         c: 10.0
         # surge error gain c1 [1/s]; > 0
         c1: 10.0
         # cross-term gain c4 of f_u (52) [s/m^2]; >= 0
         c4: 1.0
-        # pull k_theta of the crab course towards that of the water-relative path velocity [1/s]; >= 0
+        # pull k_theta of the crab course towards the guidance course [1/s]; >= 0
         course_gain: 1.0
         # largest course rate of the crab reference (keeps its sideslip below GAMMA_MAX) [rad/s]; > 0
         course_rate_max: 0.5
         # heading gain c_r [1/s]; > 0
         cr: 3.0
-        # rate L_V at which force estimates become the current estimate [1/s]; >= 0
+        # rate L_V at which the sway force estimate becomes the current estimate [1/s]; >= 0
         current_gain: 0.5
         # largest magnitude of the current estimate [m/s]; >= 0
         current_max: 2.0
-        # kappa_g: the crab course steers towards the path, W_d = W - kappa_g X_e - iota [1/s]; >= 0
+        # kappa_g: the cross-track convergence rate of the guidance near the path [1/s]; >= 0
         guidance_gain: 0.05
         # largest magnitude of the integral term iota [m/s]; >= 0
         integral_max: 0.2
@@ -61,14 +69,26 @@
         ki: 0.0
         # weight q of z_v in V3 = V2 + (q z_v^2 + psi_e^2) / 2 (the paper: 1); the heading answers a sway error by q mu u z_v; > 0
         kv: 1.0
+        # largest angle between the crab course and the path course; above pi/2 a current faster than the path is stemmed bow first, at or below pi/2 the ship never turns round and goes astern instead [rad]; > 0 and <= 3.14159
+        max_crab: 3.141592653589793
         # eps: below this water-relative path speed the crab course rate is limited [m/s]; > 0
         min_water_speed: 0.02
         # bandwidth L of the surge and sway force observer [1/s]; >= 0
         observer_gain: 3.0
         # bandwidth L of the yaw moment observer [1/s]; >= 0
         observer_gain_r: 1.0
+        # bandwidth of the state filter on the measured position and heading (.inf: none) [1/s]; > 0
+        pose_filter: 2.0
         # largest rate at which the crab course turns towards the guidance course [rad/s]; > 0
         pull_max: 1.0
+        # weight w_v of the position error in the sway virtual control, alpha_v = -w_v kappa s (R^T X_e)_2 (1: the paper; 0: the cross-track error is left to the guidance, whose convergence does not fade with speed); >= 0 and <= 1
+        sway_position_weight: 0.0
+        # bandwidth of the state filter on the measured velocities (.inf: none) [1/s]; > 0
+        velocity_filter: 5.0
+        # bound of the yaw acceleration the law asks for (0: 0.9 x the yaw moment limit over m33, or 30 rad/s^2 without a limit) [rad/s^2]; >= 0
+        yaw_accel_max: 0.0
+        # bound of the yaw rate the law asks for (0: the yaw moment limit over d33, or 3 rad/s without a limit) [rad/s]; >= 0
+        yaw_rate_max: 0.0
     gains:
       # yaw-rate error gain c [1/s]; > 0
       c: 10.0

@@ -85,14 +85,16 @@ def watchdog_msg(status: int, k: int, ns: int,
 #: ControllerEstimate after its header, in the order of the message.
 ESTIMATE_FIELDS = ('step', 'current_x', 'current_y', 'bias_u', 'bias_v', 'bias_r',
                    'integral_x', 'integral_y', 'course_offset', 'sideslip_offset',
+                   'filter_x', 'filter_y', 'filter_yaw', 'filter_u', 'filter_v', 'filter_r',
                    'crab_yaw', 'crab_u', 'crab_v', 'crab_r', 'crab_du', 'crab_dv', 'crab_r_ff',
                    'water_x', 'water_y', 'course_offset_rate', 'sideslip_offset_rate',
-                   'integrating')
+                   'course_pull', 'sector', 'integrating')
 #: CrabReference's fields as ControllerEstimate's (every one of them).
 CRAB_FIELDS = {'psi': 'crab_yaw', 'u': 'crab_u', 'v': 'crab_v', 'r': 'crab_r', 'du': 'crab_du',
                'dv': 'crab_dv', 'wx': 'water_x', 'wy': 'water_y',
                'course_offset_d': 'course_offset_rate',
-               'sideslip_offset_d': 'sideslip_offset_rate', 'r_ff': 'crab_r_ff'}
+               'sideslip_offset_d': 'sideslip_offset_rate', 'r_ff': 'crab_r_ff',
+               'course_pull': 'course_pull', 'sector': 'sector'}
 assert set(CRAB_FIELDS) == set(CrabReference._fields), CRAB_FIELDS
 assert set(ESTIMATE_FIELDS) == {'step', *EstimatorState._fields, *CRAB_FIELDS.values()}
 
@@ -101,11 +103,12 @@ def estimate_fields(est: EstimatorState, crab: Optional[CrabReference], k: int) 
     """Return the ESTIMATE_FIELDS of the robust law's state est with crab reference crab.
 
     k: the control step of the command it belongs to. crab None (no command of the law yet):
-    the crab fields are NaN.
+    the crab fields are NaN (sector false).
     """
     nan = float('nan')
     c = {CRAB_FIELDS[name]: float(value) for name, value in crab._asdict().items()} \
         if crab is not None else {}
+    c['sector'] = bool(crab is not None and crab.sector)
     values = {'step': int(k), **{name: float(v) for name, v in est._asdict().items()},
               'integrating': bool(est.integrating), **c}
     return tuple(values.get(name, nan) for name in ESTIMATE_FIELDS)

@@ -5,8 +5,11 @@ Usage: python scripts/analyze_bag.py BAG [--out DIR] [--compare BAG2 [--labels A
                                      [--transient S] [--zoom S]
 
 Writes DIR/metrics.json (settling times, errors after the transient, final errors, control
-effort, message rates and gaps per topic, the scenario stored in the bag) and PNG figures in
-the layout of the paper's Figs. 3-12 (default DIR: BAG/analysis). With --compare, also the
+effort, message rates and gaps per topic, the scenario stored in the bag; heading errors
+against the heading the law tracked: for a law that crabs, the robust law, its own, with those
+against the planner's heading as planner_heading_*; on a route the cross- and along-track
+errors) and PNG figures in the layout of the paper's Figs. 3-12 (default DIR: BAG/analysis).
+With --compare, also the
 second run's metrics, overlaid figures (compare_*.png) and compare.json, and prints a table of
 metric differences. Two runs of two controllers (run_sil.py --controller, the scenario's
 law) are told apart by their controllers (the paper law, the robust law, a command's
@@ -107,6 +110,13 @@ def report(args, runs, out: Path) -> list:
           f't = {m["position_settling_s"]:.2f} s, heading error < {args.heading_threshold:g} '
           f'rad from t = {m["heading_settling_s"]:.2f} s; final {m["final"]["position_m"]:.3g} '
           f'm, {m["final"]["heading_rad"]:.3g} rad')
+    if m['heading_reference'] == 'law':  # a crabbing law: judged against its own heading
+        print(f"analyze_bag: the heading error is against the law's own heading reference "
+              f"(controller/estimate crab_yaw); against the planner's heading: < "
+              f'{args.heading_threshold:g} rad from t = {m["planner_heading_settling_s"]:.2f} s, '
+              f'largest after the transient '
+              f'{m["after_transient"]["planner_heading_max_rad"]:.3g} rad, final '
+              f'{m["final"]["planner_heading_rad"]:.3g} rad')
     if 'mission' in m:
         print_legs(m['mission'])
     if args.compare:

@@ -3,6 +3,14 @@
 When the bag holds the plant's ground truth (``odom/ground_truth``, recorded when the odometry
 is noisy or drops samples), errors are those of the true state; otherwise of the odometry.
 
+The heading error is judged against the heading the law tracked: a law that crabs (the robust
+law, whose bag has ``controller/estimate``, ship_interfaces/ControllerEstimate) holds a
+heading off the planner's on purpose, to make good its track through a current, so its
+heading error is |wrap(psi - crab_yaw)|, the ship against the law's own heading reference at
+that command (:attr:`Run.heading_reference`); the error against the planner's heading is
+kept as well (``planner_heading_*``). Any other run (the paper's law, a controller of another
+project) is judged against the planner's heading, as before.
+
 :func:`load_run` turns a bag into aligned arrays (one row per commanded odometry sample,
 with the reference the controller paired it with); :func:`metrics` computes what
 ``analyze_bag.py`` writes to metrics.json. Errors are computed from the recorded odometry
@@ -18,13 +26,13 @@ from pathlib import Path
 import numpy as np
 from ship_core.frames import yaw_from_quaternion
 from ship_sil import yaml_io
-from ship_sil.analysis.mission import mission_metrics, route_of
+from ship_sil.analysis.mission import mission_metrics, route_of, track_errors
 from ship_sil.analysis.tracking import heading_errors, settling_time
 from ship_sil.bags.mcap_io import bag_metadata, BagError, stream_messages
 
 #: Topic suffixes a bag must have to be analysed, and those used when present.
 REQUIRED = ('odom', 'reference', 'cmd_wrench')
-OPTIONAL = ('controller/diagnostics', '/clock', 'odom/ground_truth')
+OPTIONAL = ('controller/diagnostics', '/clock', 'odom/ground_truth', 'controller/estimate')
 
 
 def find_topic(topics, suffix: str, required: bool = True):
@@ -52,6 +60,10 @@ class Run:
     stamps: dict  # topic -> sorted log times [s]
     truth: np.ndarray = None  # the true state where the bag has odom/ground_truth, else None
     controller: str = ''  # which controller ran (controller_label), '' when not known
+    #: The heading [rad] the law itself tracked at each row, for a law that crabs (the robust
+    #: law: controller/estimate's crab_yaw at the row's stamp; NaN where it has none, e.g.
+    #: before the law's first command); None when the run has none (the paper's law).
+    heading_reference: np.ndarray = None
 
     @property
     def true_state(self) -> np.ndarray:
@@ -65,8 +77,33 @@ class Run:
         return np.hypot(s[:, 0] - self.ref[:, 0], s[:, 1] - self.ref[:, 1])
 
     @property
+    def crabs(self) -> bool:
+        """Return whether the law tracked a heading of its own (heading_reference)."""
+        return self.heading_reference is not None
+
+    @property
+    def tracked_heading(self) -> np.ndarray:
+        """Return the heading reference the ship is judged against [rad], row by row.
+
+        The law's own (heading_reference) where it has one, else the planner's psi_r.
+        """
+        if self.heading_reference is None:
+            return self.ref[:, 2]
+        return np.where(np.isnan(self.heading_reference), self.ref[:, 2],
+                        self.heading_reference)
+
+    @property
     def heading_error(self) -> np.ndarray:
-        """Return the true |wrap(psi - psi_r)| [rad] (from the odometry without ground truth)."""
+        """Return the true |wrap(psi - tracked_heading)| [rad]: the error that is judged.
+
+        Against the planner's psi_r for a law that tracks it (the paper's), against the law's
+        own heading reference for a law that crabs (from the odometry without ground truth).
+        """
+        return heading_errors(self.true_state[:, 2], self.tracked_heading)
+
+    @property
+    def planner_heading_error(self) -> np.ndarray:
+        """Return the true |wrap(psi - psi_r)| [rad] against the planner's heading."""
         return heading_errors(self.true_state[:, 2], self.ref[:, 2])
 
 
@@ -82,6 +119,8 @@ def yaw_of(q) -> float:
 
 def _numbers(msg):
     """Return the numbers of a message that the analysis uses, or None for its stamp only."""
+    if hasattr(msg, 'crab_yaw'):  # ControllerEstimate: the law's own heading reference
+        return (msg.crab_yaw,)
     if hasattr(msg, 'twist') and hasattr(msg, 'pose'):  # nav_msgs/Odometry: (x, y, yaw, u, v, r)
         p, t = msg.pose.pose, msg.twist.twist
         return (p.position.x, p.position.y, yaw_of(p.orientation), t.linear.x, t.linear.y,
@@ -159,6 +198,14 @@ def load_run(bag: Path) -> Run:
         if found.any():
             diags[found] = _at(diag_t, diag, keys[found])
     truth = _at(*data['odom/ground_truth'], keys) if 'odom/ground_truth' in data else None
+    heading_ref = None
+    if 'controller/estimate' in data and data['controller/estimate'][1].shape[1]:
+        # A law that crabs: its heading reference at each command (crab_yaw).
+        heading_ref = np.full(len(keys), math.nan)
+        est_t, est = data['controller/estimate']
+        found = np.isin(keys, est_t)
+        if found.any():
+            heading_ref[found] = _at(est_t, est, keys[found])[:, 0]
     custom = bag_metadata(bag)
     scenario = yaml_io.load(custom['scenario']) if 'scenario' in custom else {}
     # t = 0 is reference sample 0: sim time 0 in a SIL run, the vessel's start in an external one
@@ -166,7 +213,7 @@ def load_run(bag: Path) -> Run:
     origin = int(ref_t[0]) - int(round(ref[0, 8] * period))
     stamps = {t: (np.sort(cols[t].arrays()[0]) - origin) * 1e-9 for t in cols}
     return Run(bag, scenario, (keys - origin) * 1e-9, state, refs, cmds, diags, stamps, truth,
-               controller_label(custom.get('controller', 'paper'), scenario))
+               controller_label(custom.get('controller', 'paper'), scenario), heading_ref)
 
 
 def run_names(runs) -> list:
@@ -228,6 +275,15 @@ def metrics(run: Run, position_threshold: float = 0.1, heading_threshold: float 
 
     transient: start of the "after the transient" window [s]; default the later of the two
     settling times, or 70 s (the paper's zoom) when an error never settles.
+
+    The heading metrics are those of :attr:`Run.heading_error` (``heading_reference`` says
+    against what: ``planner`` or, for a law that crabs, ``law``); a crabbing run also has
+    ``planner_heading_settling_s``, ``after_transient.planner_heading_rms_rad`` and
+    ``planner_heading_max_rad`` and ``final.planner_heading_rad``, against the planner's
+    heading. A route (path kind waypoints or survey) also has its cross- and along-track
+    errors after the transient (``after_transient.cross_track_rms_m``, ``cross_track_max_m``,
+    ``along_track_rms_m``, ``along_track_max_m``; largest in magnitude) and per leg
+    (``mission``, :mod:`ship_sil.analysis.mission`).
     """
     pos, head = run.position_error, run.heading_error
     ts_pos = settling_time(run.t, pos, position_threshold)
@@ -269,10 +325,22 @@ def metrics(run: Run, position_threshold: float = 0.1, heading_threshold: float 
         'steps': int(len(run.t)),
         'topics': {topic: topic_stats(times) for topic, times in sorted(run.stamps.items())},
         'scenario': run.scenario,
+        'heading_reference': 'law' if run.crabs else 'planner',
     }
+    if run.crabs:  # judged against the law's heading; the planner's kept alongside
+        planner = run.planner_heading_error
+        out['planner_heading_settling_s'] = settling_time(run.t, planner, heading_threshold)
+        out['after_transient'].update(planner_heading_rms_rad=rms(planner[late]),
+                                      planner_heading_max_rad=float(planner[late].max()))
+        out['final']['planner_heading_rad'] = float(planner[-1])
     route = route_of(run.scenario)
     if route is not None and len(run.t):  # a route: errors per leg (ship_sil.analysis.mission)
-        out['mission'] = mission_metrics(run, route)
+        errors = track_errors(run, route)
+        out['mission'] = mission_metrics(run, route, errors)
+        _, along, cross = errors
+        out['after_transient'].update(
+            cross_track_rms_m=rms(cross[late]), cross_track_max_m=float(np.abs(cross[late]).max()),
+            along_track_rms_m=rms(along[late]), along_track_max_m=float(np.abs(along[late]).max()))
     return out
 
 

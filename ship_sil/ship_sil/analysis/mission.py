@@ -53,9 +53,12 @@ def track_errors(run, route) -> tuple:
     return legs, along, cross
 
 
-def mission_metrics(run, route) -> dict:
-    """Return the route's legs with their errors: the 'mission' entry of metrics.json."""
-    legs, along, cross = track_errors(run, route)
+def mission_metrics(run, route, errors: tuple = None) -> dict:
+    """Return the route's legs with their errors: the 'mission' entry of metrics.json.
+
+    errors: track_errors(run, route) when already computed.
+    """
+    legs, along, cross = errors if errors is not None else track_errors(run, route)
     end = route.speed * float(run.t[-1]) if len(run.t) else 0.0
     out = []
     for k, length in enumerate(route.leg_lengths):

@@ -11,7 +11,11 @@ function for both) gives the same numbers:
 * the odometry and, when the odometry sensor is active, the true state (``odom/ground_truth``)
   with their yaw through a quaternion, as a reader of Odometry sees it;
 * the reference's (x, y, psi, u, v, r, tau_u, tau_r), the command the controller sent, and its
-  diagnostics (x_e, y_e, psi_e, z_u, z_v, z_r, v4, saturated; NaN errors for a refused sample).
+  diagnostics (x_e, y_e, psi_e, z_u, z_v, z_r, v4, saturated; NaN errors for a refused sample);
+* for a law with a heading reference of its own (the robust law: the Trajectory's
+  heading_reference), that reference at each row, as ``controller/estimate``'s crab_yaw
+  (held from the law's last command for a refused sample, NaN before its first): the Run's
+  heading_reference; None for the paper's law, whose bag has no such topic.
 """
 
 from pathlib import Path
@@ -56,6 +60,11 @@ def run_of_trajectory(traj, scenario, source='offline', namespace: str = '/ship'
               f'{namespace}/reference': every, '/clock': every}
     if truth is not None:
         stamps[f'{namespace}/odom/ground_truth'] = every
+    heading_ref = getattr(traj, 'heading_reference', None)
+    if heading_ref is not None:  # the robust law: one controller/estimate per command
+        heading_ref = np.array(heading_ref[answered], dtype=float)
+        stamps[f'{namespace}/controller/estimate'] = keys * 1e-9
     return Run(Path(source), scenario.to_dict(), keys * 1e-9,
                _through_quaternion(traj.measured[answered]), traj.ref[answered][:, REF_COLUMNS],
-               np.array(commanded[answered], dtype=float), diag, stamps, truth)
+               np.array(commanded[answered], dtype=float), diag, stamps, truth,
+               heading_reference=heading_ref)

@@ -14,7 +14,7 @@ import math
 from pathlib import Path
 import shutil
 
-from ship_sil.campaign.runs import METRIC_COLUMNS, verdict, VERDICTS
+from ship_sil.campaign.runs import METRIC_COLUMNS, OPTIONAL_COLUMNS, verdict, VERDICTS
 from ship_sil.campaign.spec import SpecError
 from ship_sil.yaml_io import dump
 
@@ -139,9 +139,10 @@ class Campaign:
             if sil['status'] != off['status']:
                 report['status'].append(r['id'])
                 continue
-            for c in METRIC_COLUMNS:
+            optional = [c for c in OPTIONAL_COLUMNS if c in off['metrics'] or c in sil['metrics']]
+            for c in (*METRIC_COLUMNS, *optional):
                 d = _difference(off['metrics'].get(c), sil['metrics'].get(c))
-                col = report['columns'][c]
+                col = report['columns'].setdefault(c, {'max_abs_diff': 0.0, 'run': ''})
                 if d > col['max_abs_diff']:
                     col.update(max_abs_diff=d, run=r['id'])
         tmp = self.out / 'verify.json.tmp'
@@ -152,19 +153,22 @@ class Campaign:
     def table(self) -> list:
         """Write results.csv and summary.json from the result files; return the rows."""
         fields = sorted({f for r in self.runs for f in r['overrides']})
+        results = [(r, self.result(r['id'])) for r in self.runs]
+        results = [(r, res) for r, res in results if res is not None]
+        # The columns of some runs only (a crabbing law, a route), when a run has them; empty
+        # in the rows of the others.
+        metric_columns = [*METRIC_COLUMNS, *(c for c in OPTIONAL_COLUMNS
+                                             if any(c in res['metrics'] for _, res in results))]
         rows = []
-        for r in self.runs:
-            res = self.result(r['id'])
-            if res is None:
-                continue
+        for r, res in results:
             row = {'run': r['id'], 'status': res['status'], 'verdict': verdict(res, self.spec),
                    'reason': res['reason'], 'seed': r['scenario']['seed']}
             row.update({f: r['overrides'].get(f, '') for f in fields})
-            row.update({c: res['metrics'].get(c, '') for c in METRIC_COLUMNS})
+            row.update({c: res['metrics'].get(c, '') for c in metric_columns})
             row['bag'] = f'runs/{r["id"]}/bag' if res['status'] == 'ok' and \
                 res.get('engine', 'sil') == 'sil' else ''  # an offline run has no bag
             rows.append(row)
-        columns = ['run', 'status', 'verdict', 'reason', 'seed', *fields, *METRIC_COLUMNS,
+        columns = ['run', 'status', 'verdict', 'reason', 'seed', *fields, *metric_columns,
                    'bag']
         tmp = self.out / 'results.csv.tmp'
         with open(tmp, 'w', newline='') as f:

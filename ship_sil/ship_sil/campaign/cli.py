@@ -11,7 +11,7 @@ from ship_core.config import ConfigError
 from ship_sil.campaign.campaign import Campaign, VERIFY_TOLERANCE
 from ship_sil.campaign.engines import default_workers, interrupt_runs, Progress, run_dask
 from ship_sil.campaign.engines import run_local
-from ship_sil.campaign.runs import ENGINES, METRIC_COLUMNS, ROOT, STOP_FILE
+from ship_sil.campaign.runs import ENGINES, ROOT, STOP_FILE
 from ship_sil.campaign.spec import describe, expand, load_spec, SpecError
 
 
@@ -167,11 +167,10 @@ def _verify(campaign: Campaign, args, stopping: list) -> int:
               file=sys.stderr)
         return 130
     report = campaign.verify(worst)
-    width = max(map(len, METRIC_COLUMNS))
+    width = max(map(len, report['columns']))
     print(f'verify: largest |offline - SIL| of {len(worst) - len(report["missing"])} runs '
           f'(verify.json):', flush=True)
-    for c in METRIC_COLUMNS:
-        col = report['columns'][c]
+    for c, col in report['columns'].items():  # METRIC_COLUMNS, then those of some runs
         print(f'  {c:<{width}}  {col["max_abs_diff"]:.3g}'
               + (f'  (run {col["run"]})' if col['run'] else ''))
     worst_diff = max(col['max_abs_diff'] for col in report['columns'].values())

@@ -26,6 +26,13 @@ METRIC_COLUMNS = (
     'heading_rms_rad', 'heading_max_rad', 'final_position_m', 'final_heading_rad',
     'tau_u_rms_n', 'tau_r_rms_nm', 'time_in_saturation_s', 'position_max_first_third_m',
     'position_max_last_third_m')
+#: Metric columns of some runs only: a law that crabs (the robust law) is judged against its
+#: own heading reference and keeps the error against the planner's heading in planner_*; a
+#: route (path kind waypoints or survey) has its cross- and along-track errors. A table has
+#: them when one of its runs has them.
+OPTIONAL_COLUMNS = (
+    'planner_heading_rms_rad', 'planner_heading_max_rad', 'cross_track_rms_m',
+    'cross_track_max_m', 'along_track_rms_m', 'along_track_max_m')
 VERDICTS = ('holds', 'degraded', 'lost', 'unstable', 'failed')
 ENGINES = ('sil', 'offline')
 STOP_FILE = '.interrupted'  # in the campaign directory while an interrupted campaign stops
@@ -143,14 +150,18 @@ def _metrics_of(run, task: dict) -> dict:
     err = run.position_error[run.t >= task['steady_after']]
     third = max(1, len(err) // 3)
     first, last = float(np.max(err[:third])), float(np.max(err[-third:]))
-    return {'position_settling_s': m['position_settling_s'],
-            'heading_settling_s': m['heading_settling_s'],
-            'position_rms_m': a['position_rms_m'], 'position_max_m': a['position_max_m'],
-            'heading_rms_rad': a['heading_rms_rad'], 'heading_max_rad': a['heading_max_rad'],
-            'final_position_m': fin['position_m'], 'final_heading_rad': fin['heading_rad'],
-            'tau_u_rms_n': ce['tau_u_rms_n'], 'tau_r_rms_nm': ce['tau_r_rms_nm'],
-            'time_in_saturation_s': ce['time_in_saturation_s'],
-            'position_max_first_third_m': first, 'position_max_last_third_m': last}
+    out = {'position_settling_s': m['position_settling_s'],
+           'heading_settling_s': m['heading_settling_s'],
+           'position_rms_m': a['position_rms_m'], 'position_max_m': a['position_max_m'],
+           'heading_rms_rad': a['heading_rms_rad'], 'heading_max_rad': a['heading_max_rad'],
+           'final_position_m': fin['position_m'], 'final_heading_rad': fin['heading_rad'],
+           'tau_u_rms_n': ce['tau_u_rms_n'], 'tau_r_rms_nm': ce['tau_r_rms_nm'],
+           'time_in_saturation_s': ce['time_in_saturation_s'],
+           'position_max_first_third_m': first, 'position_max_last_third_m': last}
+    # The heading columns are against the heading the law tracked (metrics); a crabbing law
+    # keeps those against the planner's, a route its cross- and along-track errors.
+    out.update({c: a[c] for c in OPTIONAL_COLUMNS if c in a})
+    return out
 
 
 def verdict(result: dict, spec: dict) -> str:
@@ -163,12 +174,24 @@ def verdict(result: dict, spec: dict) -> str:
     initial offset: the loop holds the ship farther from the path than where it started);
     degraded: below lost_m, but not within the bounds. (Growth alone is no verdict: under
     gusts a small error can double between the thirds of a window and still be small.)
+
+    The heading error is the one the metrics give: against the heading the law tracked, which
+    for a law that crabs (the robust law) is its own crab heading, not the planner's
+    (heading_max_rad; the planner's is planner_heading_max_rad, not judged). On a route (the
+    metrics have cross_track_max_m and along_track_max_m) the position error judged is the
+    larger of the largest cross-track and the largest along-track error (the lag or lead of
+    the time-parametrised reference is a position error too): it holds when both are below
+    the position bound, and is lost when the larger exceeds lost_m. Growth (unstable) is
+    judged on the distance to the reference on every path.
     """
     if result['status'] != 'ok':
         return 'failed'
     m = result['metrics']
     pos, head = m['position_max_m'], m['heading_max_rad']
     first, last = m['position_max_first_third_m'], m['position_max_last_third_m']
+    if m.get('cross_track_max_m') is not None and m.get('along_track_max_m') is not None:
+        cross, along = m['cross_track_max_m'], m['along_track_max_m']  # a route
+        pos = max(cross, along) if not (math.isnan(cross) or math.isnan(along)) else math.nan
     if not all(math.isfinite(v) for v in (pos, head, first, last)) or \
             (last > spec['lost_m'] and last > 2.0 * first):
         return 'unstable'

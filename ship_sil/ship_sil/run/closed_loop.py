@@ -40,7 +40,13 @@ class Trajectory:
     (NaN where dropped). commanded: the command the controller sent for sample k (what
     cmd_wrench carries; before the actuators' delay and rate limits; NaN where dropped);
     answered: the sample reached the controller and was answered; refused: it was not
-    plausible and was answered with zero thrust (REFUSED_ODOMETRY).
+    plausible and was answered with zero thrust (REFUSED_ODOMETRY). heading_reference: the
+    heading [rad] the law tracked at sample k, for a law that keeps one of its own (the robust
+    law's crab heading, ``controller.crab.psi``, what its node publishes as
+    ControllerEstimate.crab_yaw): its value after the sample was answered, so held from the
+    law's last command where the law did not make this one (refused, LAW_FAILED), NaN before
+    the law's first command and where the sample was dropped; None for a law that tracks the
+    planner's heading (the paper's).
     """
 
     t: np.ndarray
@@ -53,6 +59,7 @@ class Trajectory:
     commanded: np.ndarray = None
     answered: np.ndarray = None
     refused: np.ndarray = None
+    heading_reference: np.ndarray = None
 
     @property
     def position_error(self) -> np.ndarray:
@@ -61,7 +68,11 @@ class Trajectory:
 
     @property
     def heading_error(self) -> np.ndarray:
-        """Return the true |wrap(psi - psi_r)| [rad] at every step."""
+        """Return the true |wrap(psi - psi_r)| [rad] at every step (the planner's psi_r).
+
+        (The analysis judges a crabbing law against its own heading_reference:
+        :attr:`ship_sil.analysis.metrics.Run.heading_error`.)
+        """
         return heading_errors(self.state[:, 2], self.ref[:, 3])
 
 
@@ -97,6 +108,8 @@ def simulate(scenario: Scenario, steps: int = None) -> Trajectory:
     commanded = np.full((n, 2), np.nan)
     answered = np.zeros(n, dtype=bool)
     refused = np.zeros(n, dtype=bool)
+    # A law with a heading reference of its own (the robust law's crab): what it tracked.
+    heading_ref = np.full(n, np.nan) if hasattr(controller, 'crab') else None
     held = (0.0, 0.0)  # what the actuators keep when an odometry sample is lost
     for k in range(n):
         state[k] = plant.state
@@ -117,10 +130,14 @@ def simulate(scenario: Scenario, steps: int = None) -> Trajectory:
                 held = (0.0, 0.0)
                 refused[k] = True
             commanded[k] = held
+            crab = getattr(controller, 'crab', None)  # as the node publishes it: after the
+            if crab is not None:  # command, held from the last one the law made
+                heading_ref[k] = crab.psi
         cmd[k] = plant.step(*held)[:2]
         why = plant.divergence()
         if why is not None:  # the plant node ends the run here
             raise Diverged(why)
         planner.advance()
     t = np.arange(n) * scenario.period
-    return Trajectory(t, state, ref, cmd, sat, diag, measured, commanded, answered, refused)
+    return Trajectory(t, state, ref, cmd, sat, diag, measured, commanded, answered, refused,
+                      heading_ref)
