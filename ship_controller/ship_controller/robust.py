@@ -239,7 +239,7 @@ from ship_controller.backstepping import (Command, Diagnostics, lyapunov_v4, Out
 from ship_core.config import ConfigError, param, validate
 from ship_core.frames import wrap_angle
 from ship_core.limits import ActuatorLimits
-from ship_core.model import ShipParams
+from ship_core.model import kinematics, ShipParams
 
 #: Largest sideslip |gamma| of the crab reference [rad] (its ODE divides by cos(gamma)).
 GAMMA_MAX = 1.2
@@ -510,9 +510,8 @@ def crab_reference(p: ShipParams, g: RobustGains, ref, current_x: float, current
     if bounds is not None:  # in a steady turn r_c = theta': the yaw-rate bound
         lo, hi = max(lo, -bounds.reference_rate), min(hi, bounds.reference_rate)
 
-    def rates(theta_d):
-        rho = max(k0 + k1 * theta_d, rho_min)
-        return rho, _sideslip_rate(p, gamma, rho, theta_d)
+    def rates(theta_d):  # gamma' for a course rate theta'
+        return _sideslip_rate(p, gamma, max(k0 + k1 * theta_d, rho_min), theta_d)
 
     # The pull's own rate of change: at most a_ref / |slope| (the yaw rate follows a change
     # of theta' slope times over), so that the guidance turns the reference no faster than
@@ -525,8 +524,8 @@ def crab_reference(p: ShipParams, g: RobustGains, ref, current_x: float, current
         p_lo, p_hi = (a_lo, a_hi) if a_lo <= a_hi else (p_lo, p_hi)
     pull = max(p_lo, min(p_hi, pull))
     theta_d = theta_ff + pull
-    gamma_d = rates(theta_d)[1]
-    gamma_ff = rates(theta_ff)[1]
+    gamma_d = rates(theta_d)
+    gamma_ff = rates(theta_ff)
     w_d = a0 + a1 * theta_d
     return CrabReference(wrap_angle(theta - gamma), w * cg, w * sg, theta_d - gamma_d,
                          w_d * cg - w * sg * gamma_d, w_d * sg + w * cg * gamma_d, wx, wy,
@@ -638,12 +637,11 @@ def predict(p: ShipParams, state: tuple, tau_u: float, tau_r: float, bias: tuple
 
     The model over ground M nu' = tau + g(nu, psi; V_hat) + b_hat with the command held.
     """
-    x, y, psi, u, v, r = state
+    psi, u, v, r = state[2:]
 
     def rates(psi_, u_, v_, r_):
         g = lumped_force(p, psi_, u_, v_, r_, *current)
-        c, s = math.cos(psi_), math.sin(psi_)
-        return (c * u_ - s * v_, s * u_ + c * v_, r_,
+        return (*kinematics(math.cos(psi_), math.sin(psi_), u_, v_), r_,
                 (tau_u + g[0] + bias[0]) / p.m11, (g[1] + bias[1]) / p.m22,
                 (tau_r + g[2] + bias[2]) / p.m33)
 
@@ -651,6 +649,17 @@ def predict(p: ShipParams, state: tuple, tau_u: float, tau_r: float, bias: tuple
     e = [a + h * b for a, b in zip(state, k0)]
     k1 = rates(*e[2:])
     return tuple(a + 0.5 * h * (b0 + b1) for a, b0, b1 in zip(state, k0, k1))
+
+
+class _Previous(NamedTuple):
+    """What compute() keeps of its last call for the next one."""
+
+    t: float  # the reference time [s]
+    tau_u: float  # the command after the limits [N]
+    tau_r: float  # [N m]
+    saturated: bool  # a limit clipped the command
+    rc_off: float  # r_ff - r_r, whose backward difference is the crab's yaw acceleration
+    yaw_saturated: bool  # the raw yaw demand was beyond tau_r_max (yaw first)
 
 
 def _share(bandwidth: float, h: float) -> float:
@@ -685,8 +694,7 @@ class RobustController:
         self.bounds = yaw_bounds(params, gains, limits)
         self.estimate = initial
         self.crab: Optional[CrabReference] = None
-        # (t, tau_u, tau_r, saturated, r_ff - r_r, yaw saturated) of the last call
-        self._last = None
+        self._last: Optional[_Previous] = None
 
     def compute(self, x, y, psi, u, v, r, ref) -> Command:
         """Return the command for ship state (x, y, psi, u, v, r) tracking reference ref.
@@ -706,11 +714,12 @@ class RobustController:
                 p1x, p1y = cr_ * ref.u - sr_ * ref.v, sr_ * ref.u + cr_ * ref.v
                 d_theta = wrap_angle(math.atan2(p1y - vy, p1x - vx) - math.atan2(p1y, p1x))
         else:
-            h = ref.t - last[0]
+            h = ref.t - last.t
             if not 0.0 < h <= MAX_GAP_PERIODS * self.dt:
                 h = self.dt
-            _, tu0, tr0, _, _, _ = last
-            pred = predict(p, tuple(est[9:15]), tu0, tr0, (bu, bv, br), (vx, vy), h)
+            state0 = (est.filter_x, est.filter_y, est.filter_yaw, est.filter_u, est.filter_v,
+                      est.filter_r)
+            pred = predict(p, state0, last.tau_u, last.tau_r, (bu, bv, br), (vx, vy), h)
             a_v, a_p = _share(g.velocity_filter, h), _share(g.pose_filter, h)
             innov = (u - pred[3], v - pred[4], r - pred[5])
             filtered = (pred[0] + a_p * (x - pred[0]), pred[1] + a_p * (y - pred[1]),
@@ -740,7 +749,7 @@ class RobustController:
         fx, fy, fpsi, fu, fv, fr = filtered
         x_e, y_e = fx - ref.x, fy - ref.y
         integrating = (g.ki > 0.0 and math.hypot(x_e, y_e) < g.integral_radius
-                       and not (last is not None and last[3]))
+                       and not (last is not None and last.saturated))
         if integrating and h > 0.0:
             ix += h * g.ki * x_e
             iy += h * g.ki * y_e
@@ -753,18 +762,18 @@ class RobustController:
                               self.bounds,
                               self.crab.course_pull if self.crab is not None else None, h)
         rc_off = crab.r_ff - ref.r
-        extra = (rc_off - last[4]) / h if last is not None and h > 0.0 else 0.0
+        extra = (rc_off - last.rc_off) / h if last is not None and h > 0.0 else 0.0
         a_ref = self.bounds.reference_accel  # the crab's addition to the planner's yaw accel.
         dr_c = ref.dr + max(-a_ref, min(a_ref, extra))
         new = EstimatorState(vx, vy, bu, bv, br, ix, iy, d_theta, d_gamma, *filtered,
                              integrating)
-        yaw_first = last is not None and last[5]
+        yaw_first = last is not None and last.yaw_saturated
         cmd = robust_law(p, g, self.limits, *filtered, ref, crab, dr_c, new, self.bounds,
                          yaw_first)
         # Commit only now: a call that raised leaves the state as it was.
         self.estimate, self.crab = new, crab
-        self._last = (ref.t, cmd.tau_u, cmd.tau_r, cmd.saturated, rc_off,
-                      abs(cmd.diag.tau_r) > self.limits.tau_r_max)
+        self._last = _Previous(ref.t, cmd.tau_u, cmd.tau_r, cmd.saturated, rc_off,
+                               abs(cmd.diag.tau_r) > self.limits.tau_r_max)
         return cmd
 
     def safe_compute(self, x, y, psi, u, v, r, ref) -> Outcome:

@@ -50,7 +50,7 @@ from ship_plant.plant import Diverged
 from ship_sil.analysis.metrics import metrics
 from ship_sil.analysis.offline import run_of_trajectory
 from ship_sil.analysis.tracking import settling_time
-from ship_sil.campaign.runs import _metrics_of, verdict, VERDICTS
+from ship_sil.campaign.runs import metrics_of, verdict, VERDICTS
 from ship_sil.campaign.spec import expand, load_spec
 from ship_sil.run.closed_loop import simulate
 from ship_sil.scenario import load_scenario, scenario_from_dict
@@ -355,7 +355,7 @@ def campaign_job(job: dict) -> dict:
     if failed:
         return {**out, **failed, 'verdict': 'failed'}
     task = {'bounds': job['bounds'], 'steady_after': job['steady_after']}
-    m = _metrics_of(run_of_trajectory(traj, scenario), task)
+    m = metrics_of(run_of_trajectory(traj, scenario), task)
     v = verdict({'status': 'ok', 'metrics': m}, {'bounds': job['bounds'],
                                                  'lost_m': job['lost_m']})
     after = traj.t >= job['steady_after']

@@ -129,7 +129,7 @@ def _run_offline(task: dict, run_dir: Path) -> dict:
         except (ConfigError, Diverged, PlannerError) as exc:
             result['reason'] = f'offline: {exc}'[:300]
             return result
-        result.update(status='ok', metrics=_metrics_of(run, task))
+        result.update(status='ok', metrics=metrics_of(run, task))
     except Exception as exc:  # noqa: B902 - a campaign records every failure and goes on
         result['reason'] = f'{type(exc).__name__}: {exc}'[:300]
     return result
@@ -137,10 +137,10 @@ def _run_offline(task: dict, run_dir: Path) -> dict:
 
 def _metrics(bag: Path, task: dict) -> dict:
     from ship_sil.analysis.metrics import load_run
-    return _metrics_of(load_run(bag), task)
+    return metrics_of(load_run(bag), task)
 
 
-def _metrics_of(run, task: dict) -> dict:
+def metrics_of(run, task: dict) -> dict:
     """Return the campaign's metrics of a Run (from a bag or from the offline loop)."""
     import numpy as np
     from ship_sil.analysis.metrics import metrics
