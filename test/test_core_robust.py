@@ -360,6 +360,27 @@ def test_the_state_filter_keeps_odometry_noise_out_of_the_rudder():
     assert rms[1] < 3.0 * rms[0], rms
 
 
+def test_anticipation_centres_the_turn_where_the_current_matches_the_path():
+    """A current as fast as the path at its peaks, 30 N / 20 N m: the turn led, not late.
+
+    At the peaks W passes through zero and its course turns through pi at once; following it
+    the 20 N m ship turns late (0.32 m off, measured), leading it by anticipation halves that
+    (0.16 m).
+    """
+    limits = ActuatorLimits(tau_u_max=30.0, tau_r_max=20.0)
+    dist = Disturbance(current=Current(speed=0.03, direction=0.0))
+    worst = []
+    for anticipation in (0.0, 1.0):
+        def sample(ctl, c, ref, plant):
+            return math.hypot(plant.state[0] - ref.x, plant.state[1] - ref.y), ref.t
+
+        _, seen, _, _ = closed_loop(PATH, dist, 300.0, RobustGains(anticipation=anticipation),
+                                    limits, every=sample)
+        worst.append(max(e for e, t in seen if t >= 100.0))
+    assert worst[1] < 0.2, worst
+    assert worst[1] < 0.7 * worst[0], worst
+
+
 def test_without_turning_round_the_ship_goes_astern():
     """max_crab <= pi/2: a current along the path faster than it is met astern.
 

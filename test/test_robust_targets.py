@@ -89,3 +89,18 @@ def test_noise_free_zeroes_every_odometry_noise_and_json_is_standard():
     text = json.dumps(targets._plain({'a': math.inf, 'b': [np.float64('nan'), np.int64(3)]}),
                       allow_nan=False)
     assert json.loads(text) == {'a': 'inf', 'b': ['nan', 3]}
+
+
+def test_surge_deficit_of_a_need_beyond_the_limit_and_its_catch_up():
+    """7 N beyond a 30 N limit for 10 s (d11 = 70): 1 m behind; then caught up at 0.1 m/s."""
+    t = np.arange(0.0, 100.0, 0.02)
+    need = np.where((t >= 20.0) & (t < 30.0), 37.0, 23.0)
+    d = targets.surge_deficit(t, need, 70.0, 30.0, after=0.0, window=0.02)
+    assert d == pytest.approx(1.0, abs=0.01)
+    # a second episode 5 s later starts from what is left (0.5 m): 1.5 m at its end
+    need2 = np.where((t >= 35.0) & (t < 45.0), 37.0, need)
+    assert targets.surge_deficit(t, need2, 70.0, 30.0, 0.0, 0.02) == pytest.approx(1.5, abs=0.01)
+    # a negative need counts by its magnitude (braking), and before after nothing counts
+    assert targets.surge_deficit(t, -need, 70.0, 30.0, 0.0, 0.02) == pytest.approx(1.0, abs=0.01)
+    assert targets.surge_deficit(t, need, 70.0, 30.0, after=30.0, window=0.02) == 0.0
+    assert targets.surge_deficit(t, need, 70.0, 40.0, after=0.0) == 0.0

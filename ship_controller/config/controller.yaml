@@ -33,6 +33,8 @@
       robust:
         # with a yaw-moment limit, the surge correction counts as far as the bow points along the heading reference, cos(psi_e)^2 (false: fully, as the paper law); one of True, False
         align_surge: true
+        # lead of the crab course where the water-relative path velocity turns faster than the ship can, in half-times of a pi turn within the yaw bounds (0: none); >= 0
+        anticipation: 1.0
         # the approach speed as a multiple of the path speed (the larger of this and approach_speed); >= 0
         approach_ratio: 1.0
         # smallest speed at which a large position error is closed (guidance and surge) [m/s]; > 0

@@ -66,10 +66,11 @@ the planner's).
 Guidance. The course theta is pulled towards the axis of G, the water velocity that also
 closes the position error X_e = (x - x_r, y - y_r) at no more than the approach speed:
 
-    G = W - U_a X_e / sqrt(|X_e|^2 + (U_a / kappa_g)^2) - iota,
+    G = L - U_a X_e / sqrt(|X_e|^2 + (U_a / kappa_g)^2) - iota,
     U_a = max(``approach_speed``, ``approach_ratio`` |P1|),
 
-a line-of-sight guidance towards the reference point with the look-ahead distance
+(L = W, or W extrapolated where it is about to reverse: *Anticipation* below), a
+line-of-sight guidance towards the reference point with the look-ahead distance
 U_a / kappa_g (``guidance_gain`` kappa_g), which scales with the path speed: near the path
 G ~ W - kappa_g X_e, so a cross-track error decays at the rate kappa_g at any speed (the
 water course turns by kappa_g y_e / |W| and the ship makes good |W| times that); far from
@@ -92,13 +93,30 @@ Which axis. With gt, gn the components of G along and across the path:
   cannot move with W: the ship slips along and across the path there (measured in
   docs/robust_law.md).
 
+Anticipation. Where the current is about as fast as the path (the paper's sinusoid's peaks),
+W passes near zero and its course turns through pi within a second or two, far faster than a
+ship whose yaw moment is limited can turn (a pi turn within the reference's bounds takes
+2 T_h = pi / r_ref + r_ref / a_ref: 12 s at 20 N m for the paper's ship, 1.4 s unlimited).
+Following W's course would start that turn at the reversal and end it T_h too late, with the
+reference point moving away all the while. So where W would reach zero within a lead time
+T = ``anticipation`` T_h (|W| < T |P2|), the guidance aims at W extrapolated by a share of
+it, W + T (1 - |W| / (T |P2|)) P2 (W itself wherever |W| >= T |P2|, so the
+extrapolation fades in continuously and is off along the rest of a path): the turn starts
+about T_h before the reversal and is centred on it (measured: 96/100 runs below 0.25 m at
+30 N / 20 N m against 92 without it). The reference still moves with W itself.
+
 The pull is k_theta times the course error (``course_gain``), at most ``pull_max``, faded by
 min(1, |G|^2 / eps^2) where G vanishes, and no faster than a course that can still stop at its
-target with the reference's yaw acceleration (sqrt(2 a_ref / |slope| |error|)). Its change per
-period is at most h a_ref / |slope| (slope = d r_c / d theta', about 5 for the paper's ship:
-a change of course rate is first a yaw rate five times as large, until the sideslip builds).
-The course rate feedforward is W's own course rate (W x P2) / max(|W|^2, eps^2) (eps =
-``min_water_speed``), or the path's beta' where the deviation is held at max_crab. The course
+target with the yaw-acceleration bound (sqrt(2 a_bar / |slope| |error|), slope = d r_c /
+d theta', about 5 for the paper's ship: a change of course rate is first a yaw rate five
+times as large, until the sideslip builds). Its change per period is at most h a_ref, and
+h a_ref / |slope| where |G| < eps: there G's course turns with every small change of G, and
+a pull that follows it at a_ref swings the heading back and forth (measured without limits:
+at 3 rad/s, beyond the bound, while W stays near zero); so there the reference's yaw rate
+changes at most at a_ref. The
+course rate feedforward is the course rate of the vector the guidance aims at, (L x P2) /
+max(|L|^2, eps^2) with L = W or its extrapolation (eps = ``min_water_speed``), or the path's
+beta' where the deviation is held at max_crab. The course
 rate theta' is bounded by B = min(``course_rate_max``, d22 tan(GAMMA_MAX - 0.1) / (2 m11))
 (so that the sideslip equilibrium tan(gamma) = -m11 theta' / (d22 + m22 w'/w) stays below
 GAMMA_MAX) and by the reference yaw-rate bound (in a steady turn r_c = theta').
@@ -319,6 +337,9 @@ class RobustGains:
                                    'sideslip below GAMMA_MAX)', 'rad/s', gt=0.0)
     guidance_gain: float = param(0.05, 'kappa_g: the cross-track convergence rate of the '
                                  'guidance near the path', '1/s', ge=0.0)
+    anticipation: float = param(1.0, 'lead of the crab course where the water-relative path '
+                                'velocity turns faster than the ship can, in half-times of a '
+                                'pi turn within the yaw bounds (0: none)', ge=0.0)
     min_water_speed: float = param(0.02, 'eps: below this water-relative path speed the crab '
                                    'course rate is limited', 'm/s', gt=0.0)
 
@@ -341,6 +362,12 @@ class YawBounds(NamedTuple):
     def reference_accel(self) -> float:
         """Return the bound of the crab reference's yaw acceleration [rad/s^2]."""
         return REFERENCE_ACCEL_SHARE * self.accel
+
+    @property
+    def half_turn_time(self) -> float:
+        """Return half the time of a turn through pi within the reference's bounds [s]."""
+        rate, accel = self.reference_rate, self.reference_accel
+        return 0.5 * (math.pi / rate + rate / accel)
 
 
 def turn_damping(p: ShipParams, u: float) -> float:
@@ -458,8 +485,18 @@ def crab_reference(p: ShipParams, g: RobustGains, ref, current_x: float, current
     approach = max(g.approach_speed, g.approach_ratio * math.hypot(p1x, p1y))
     scale = approach / math.hypot(math.hypot(x_e, y_e), approach / g.guidance_gain) \
         if g.guidance_gain > 0.0 else 0.0
-    gx = wx - scale * x_e - integral_x
-    gy = wy - scale * y_e - integral_y
+    # Anticipation: where W turns faster than the ship can (it passes near zero within the
+    # lead time T), the guidance aims at W a share of T ahead, so that the turn is centred
+    # on W's reversal instead of starting there.
+    lx, ly = wx, wy
+    if g.anticipation > 0.0 and bounds is not None:
+        lead = g.anticipation * bounds.half_turn_time
+        a2 = math.hypot(p2x, p2y)
+        if lead * a2 * lead * a2 > w2:
+            share = lead * (1.0 - math.sqrt(w2) / (lead * a2))
+            lx, ly = wx + share * p2x, wy + share * p2y
+    gx = lx - scale * x_e - integral_x
+    gy = ly - scale * y_e - integral_y
     # The crab course is the axis of that velocity, bow first (along the path) or stern
     # first (against it): gt, gn its components along and across the path. Where it is
     # nearly across the path (|gt| ~ eps) the axis returns to the path's course; it never
@@ -475,7 +512,8 @@ def crab_reference(p: ShipParams, g: RobustGains, ref, current_x: float, current
     weight = min(1.0, (gx * gx + gy * gy) / (eps * eps))
     error = wrap_angle(target - theta)
     # The course rate of that axis without the pull: W's, or the path's in the sector bound.
-    course_ff = beta_d if sector else (wx * p2y - wy * p2x) / max(w2, eps * eps)
+    l2 = max(lx * lx + ly * ly, eps * eps)
+    course_ff = beta_d if sector else (lx * p2y - ly * p2x) / l2
     gamma = gamma_r + sideslip_offset
     if not abs(gamma) < GAMMA_MAX:
         raise ArithmeticError(f'the crab reference sideslip reached {gamma:.3g} rad')
@@ -500,11 +538,11 @@ def crab_reference(p: ShipParams, g: RobustGains, ref, current_x: float, current
     den = (p.m11 - p.m22) * cg
     slope = 1.0 - (p.m22 * k1 * sg + p.m11 * cg) / den  # d r_c / d theta'
     # The pull: k_theta times the course error, but no faster than a course that can still
-    # stop at its target with the reference's yaw acceleration (a course acceleration of
-    # about a_ref / |slope|), and at most pull_max.
+    # stop at its target with the yaw-acceleration bound (a course acceleration of about
+    # a_bar / |slope|), and at most pull_max.
     pull = g.course_gain * error
     if bounds is not None:
-        stop = math.sqrt(2.0 * bounds.reference_accel / max(abs(slope), 1.0) * abs(error))
+        stop = math.sqrt(2.0 * bounds.accel / max(abs(slope), 1.0) * abs(error))
         pull = math.copysign(min(abs(pull), stop), error)
     pull = weight * max(-g.pull_max, min(g.pull_max, pull))
     if bounds is not None:  # in a steady turn r_c = theta': the yaw-rate bound
@@ -513,13 +551,16 @@ def crab_reference(p: ShipParams, g: RobustGains, ref, current_x: float, current
     def rates(theta_d):  # gamma' for a course rate theta'
         return _sideslip_rate(p, gamma, max(k0 + k1 * theta_d, rho_min), theta_d)
 
-    # The pull's own rate of change: at most a_ref / |slope| (the yaw rate follows a change
-    # of theta' slope times over), so that the guidance turns the reference no faster than
-    # the yaw-acceleration bound allows; the path's own course rate passes unchanged.
+    # The pull's own rate of change: at most a_ref; where |G| < eps (its course ill-defined)
+    # at most a_ref / |slope| (the yaw rate follows a change of theta' slope times over), so
+    # that there the guidance turns the reference's yaw rate no faster than a_ref; the path's
+    # own course rate passes unchanged.
     theta_ff = max(lo, min(hi, course_ff))
     p_lo, p_hi = lo - theta_ff, hi - theta_ff
     if bounds is not None and pull_prev is not None and h > 0.0:
-        step = h * bounds.reference_accel / max(abs(slope), 1.0)
+        step = h * bounds.reference_accel
+        if gx * gx + gy * gy < eps * eps:
+            step /= max(abs(slope), 1.0)
         a_lo, a_hi = max(p_lo, pull_prev - step), min(p_hi, pull_prev + step)
         p_lo, p_hi = (a_lo, a_hi) if a_lo <= a_hi else (p_lo, p_hi)
     pull = max(p_lo, min(p_hi, pull))

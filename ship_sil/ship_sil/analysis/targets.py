@@ -22,7 +22,10 @@ robust law (``controller: {law: robust}``) through :func:`ship_sil.run.closed_lo
   :func:`ship_sil.campaign.spec.expand` makes them (scenario and seed), each through
   simulate() once: the campaign's metrics and verdict (:mod:`ship_sil.campaign.runs`), and
   per run the largest true yaw rate and the law's demands before the limits
-  (Diagnostics.tau_u, tau_r: Trajectory.diag columns 13 and 14);
+  (Diagnostics.tau_u, tau_r: Trajectory.diag columns 13 and 14). What a surge limit
+  allows is measured on the unlimited campaign's runs (the same draws as the limited
+  campaigns'): :func:`surge_deficit`, the distance a ship held to the limit must fall behind
+  a reference that needs the thrust the unlimited law commands there;
 * ``noise``: the raw yaw demand of the unlimited campaign's runs after ``steady_after``
   against the same runs with every odometry noise zero;
 * ``wind``: the paper's scenario for 300 s in a 0.01 m/s current and an 8 m/s wind towards
@@ -43,6 +46,7 @@ import subprocess
 import time
 
 import numpy as np
+from ship_controller.robust import yaw_bounds
 from ship_core.config import ConfigError
 from ship_planner.paths import path_from_dict
 from ship_planner.planner import PlannerError, sample_path
@@ -90,7 +94,20 @@ CAMPAIGNS = {
     'robustness_robust_surge100': {'none_bad': True},
 }
 BELOW = 0.25  # [m]
+#: The thrust a run's reference needs: the unlimited run's surge command, averaged over this
+#: window [s] (the odometry noise's share averages out).
+NEED_WINDOW = 2.0
 RAW_FACTOR = 2.0  # the law's raw yaw demand at most this times tau_r_max
+
+#: The campaign whose surge limit is checked against the unlimited runs' thrust need.
+SURGE_NEED = 'robustness_robust_saturated'
+
+
+def _surge_limit(name: str) -> float:
+    """Return the surge-force limit [N] of a campaign in campaigns/."""
+    spec = load_spec(CAMPAIGN_DIR / f'{name}.yaml')
+    return float(spec['scenario'].get('limits', {}).get('tau_u_max', math.inf))
+
 
 NOISE_FIELDS = ('position_sigma', 'heading_sigma', 'velocity_sigma', 'yaw_rate_sigma')
 NOISE_RATIO_MAX = 3.0
@@ -348,8 +365,35 @@ def capture_job(job: dict) -> dict:
             'track': traj.state[::TRACK_EVERY, :2].tolist() + [traj.state[-1, :2].tolist()]}
 
 
+def surge_deficit(t, tau_u, d11: float, limit: float, after: float,
+                  window: float = NEED_WINDOW) -> float:
+    """Return how far [m] a ship whose surge force is held to limit must fall behind.
+
+    tau_u: the surge force [N] a run that tracks its reference needs at times t (the
+    unlimited law's command), averaged over window. Where its magnitude exceeds limit, a ship
+    held to it moves (|tau_u| - limit) / d11 slower through the water (quasi-steady: the
+    surge damping takes the difference) and falls behind; where it is below, it can catch up
+    at (limit - |tau_u|) / d11 at most. The largest accumulated shortfall from t = after on
+    (the ship on its reference at that time) is a lower bound of the distance behind for any
+    law: this model's ship makes no surge force but its thrust.
+    """
+    t = np.asarray(t, dtype=float)
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    n = max(1, int(round(window / dt))) if dt > 0 else 1
+    need = np.abs(np.convolve(np.asarray(tau_u, dtype=float), np.ones(n) / n, mode='same'))
+    rate = (need - limit) / d11  # > 0: falling behind, < 0: the most it can catch up
+    deficit = worst = 0.0
+    for k in np.nonzero(t >= after)[0]:
+        deficit = max(0.0, deficit + rate[k] * dt)
+        worst = max(worst, deficit)
+    return worst
+
+
 def campaign_job(job: dict) -> dict:
-    """Run one campaign run; return its campaign metrics, verdict, yaw rate and raw demands."""
+    """Run one campaign run; return its campaign metrics, verdict, yaw rate and raw demands.
+
+    With job['surge_limit'] (a float [N]): also the run's surge_deficit at that limit.
+    """
     scenario, traj, failed = _run(job['scenario'])
     out = {'id': job['id'], 'seed': job['scenario'].get('seed')}
     if failed:
@@ -362,6 +406,10 @@ def campaign_job(job: dict) -> dict:
     raw_u, raw_r = traj.diag[:, 13], traj.diag[:, 14]
     late = raw_r[after]
     late = late[np.isfinite(late)]
+    if job.get('surge_limit') is not None:
+        out['surge_deficit_m'] = surge_deficit(traj.t, traj.cmd[:, 0],
+                                               scenario.plant_model.d11, job['surge_limit'],
+                                               job['steady_after'])
     return {**out, 'status': 'ok', 'reason': '', 'diverged': False, 'verdict': v,
             'metrics': m,
             'yaw_rate_max': _nanmax_abs(traj.state[:, 5]),
@@ -511,9 +559,11 @@ class Measurement:
         """Return (spec, spec file, runs, results) of a campaign, measured once."""
         if name not in self._campaign_results:
             spec, path, runs = campaign_runs(name, self.gains)
+            # The unlimited runs also measure what the limited campaigns' surge limit allows.
+            limit = _surge_limit(SURGE_NEED) if name == UNLIMITED else None
             jobs = [{'id': r['id'], 'scenario': r['scenario'], 'bounds': spec['bounds'],
                      'steady_after': float(spec['steady_after']),
-                     'lost_m': float(spec['lost_m'])} for r in runs]
+                     'lost_m': float(spec['lost_m']), 'surge_limit': limit} for r in runs]
             self._campaign_results[name] = (spec, path, runs,
                                             self._map(f'campaign {name}', campaign_job, jobs))
         return self._campaign_results[name]
@@ -540,12 +590,19 @@ class Measurement:
                 checks.append(_check(f'{name}: diverged / unstable / lost runs',
                                      f'{s["diverged"]} / {s["verdicts"]["unstable"]} / '
                                      f'{s["verdicts"]["lost"]}', '0 / 0 / 0', bad == 0))
+            first = scenario_from_dict(runs[0]['scenario'])  # the bound the law keeps
+            bound = yaw_bounds(first.model, first.controller.robust, first.limits).rate
+            checks.append(_check(f'{name}: largest true yaw rate / the yaw-rate bound',
+                                 f'{_fmt(s["yaw_rate_max"], "rad/s")} / {bound:g} rad/s',
+                                 f'<= {bound:g} rad/s', s['yaw_rate_max'] <= bound))
             if math.isfinite(s['tau_r_max']):
                 raw = _fmt(s['tau_r_raw_max'], 'N m')
                 checks.append(_check(f'{name}: largest raw yaw demand / tau_r_max',
                                      f'{_fmt(s["tau_r_raw_ratio"])} ({raw} against '
                                      f'{s["tau_r_max"]:g} N m)', f'<= {RAW_FACTOR:g}',
                                      s['tau_r_raw_ratio'] <= RAW_FACTOR))
+            if name == SURGE_NEED:
+                s['thrust_bound'] = self._thrust_bound(results, s['tau_u_max'])
             s['spec_file'] = str(path.relative_to(ROOT))
             s['verify'] = verify_hint(path, self.verify)
             if self.verify:
@@ -555,6 +612,20 @@ class Measurement:
             out['campaigns'][name] = {'summary': s, 'runs': results}
             out['checks'] += checks
         return out
+
+    def _thrust_bound(self, results: list, limit: float) -> dict:
+        """Return which runs the surge limit forbids: behind by BELOW m whatever the law."""
+        unlimited = self._campaign(UNLIMITED)[3]
+        behind = sorted(r['id'] for r in unlimited
+                        if r.get('surge_deficit_m', 0.0) >= BELOW)
+        mine = {r['id']: r for r in results}
+        ok = [i for i in mine if i not in behind]
+        below = sum(1 for i in ok if mine[i]['status'] == 'ok'
+                    and mine[i]['metrics']['position_max_m'] < BELOW)
+        return {'limit_n': limit, 'forbidden': behind,
+                'deficits_m': {r['id']: r['surge_deficit_m'] for r in unlimited
+                               if r['id'] in behind},
+                'allowed_runs': len(ok), 'allowed_below': below}
 
     def noise(self) -> dict:
         """Measure the raw yaw demand of the unlimited campaign with and without noise."""
@@ -765,6 +836,15 @@ def report_lines(section: str, result: dict) -> list:
                          f'(after {s["steady_after_s"]:g} s: '
                          f'{_fmt(s["tau_r_raw_max_after"], "N m")}); largest raw tau_u: '
                          f'{_fmt(s["tau_u_raw_max"], "N")}{ratio_u}')
+            tb = s.get('thrust_bound')
+            if tb is not None:
+                which = ', '.join(f'{i} ({_fmt(tb["deficits_m"][i], "m")})'
+                                  for i in tb['forbidden']) or 'none'
+                lines.append(f'    runs whose reference needs more than {tb["limit_n"]:g} N '
+                             f'long enough to fall {BELOW:g} m behind whatever the law (the '
+                             f'unlimited runs\' surge command): {len(tb["forbidden"])}: '
+                             f'{which}; below {BELOW:g} m among the others: '
+                             f'{tb["allowed_below"]}/{tb["allowed_runs"]}')
             if 'verify_exit_code' in s:
                 lines.append(f'    verify against the SIL: exit {s["verify_exit_code"]} '
                              f'({s["verify"]})')
