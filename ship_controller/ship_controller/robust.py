@@ -491,9 +491,9 @@ def crab_reference(p: ShipParams, g: RobustGains, ref, current_x: float, current
     lx, ly = wx, wy
     if g.anticipation > 0.0 and bounds is not None:
         lead = g.anticipation * bounds.half_turn_time
-        a2 = math.hypot(p2x, p2y)
-        if lead * a2 * lead * a2 > w2:
-            share = lead * (1.0 - math.sqrt(w2) / (lead * a2))
+        reach, speed = lead * math.hypot(p2x, p2y), math.sqrt(w2)
+        if reach > speed:  # W reaches zero within the lead time
+            share = lead * (1.0 - speed / reach)
             lx, ly = wx + share * p2x, wy + share * p2y
     gx = lx - scale * x_e - integral_x
     gy = ly - scale * y_e - integral_y
