@@ -14,7 +14,10 @@ Measures, in one run on this machine:
 3. 30 s of ``--realtime`` at 50 Hz: odometry-to-command latency (p50, p99) in the
    controller and the jitter of the plant's step period;
 4. with ``--profile``: where each node's time goes (cProfile of the spin loops), and
-   that of the one loop of ``--in-process``.
+   that of the one loop of ``--in-process``;
+5. with ``--allocator-hop``: what a node between the controller and the plant (the boat-side
+   allocator run in the SIL's loop) would add to every lockstep step: the ping-pong round
+   trip against the same loop through a third process, in alternating pairs.
 
 Prints a table and writes the numbers as JSON (default: log/bench.json). Nothing is asserted:
 this is a measurement, not a test. ``--quick`` shortens every part (for a smoke check).
@@ -52,19 +55,21 @@ def cpu_model() -> str:
     return platform.processor() or 'unknown'
 
 
-def floor(count: int) -> dict:
-    """Measure the ping-pong round trip; return its statistics in microseconds."""
+def floor(count: int, relay: bool = False) -> dict:
+    """Measure the ping-pong round trip (through a relay); return its statistics in us."""
     from ship_sil.run.isolation import isolated_env
     env = isolated_env()
-    echo = subprocess.Popen([sys.executable, '-m', 'ship_sil.tools.pingpong', 'echo',
-                             '--timeout', '300'], env=env)
+    tool = [sys.executable, '-m', 'ship_sil.tools.pingpong']
+    helpers = [subprocess.Popen([*tool, role, '--timeout', '300'], env=env)
+               for role in (('echo', 'relay') if relay else ('echo',))]
     try:
-        out = subprocess.run([sys.executable, '-m', 'ship_sil.tools.pingpong', 'ping', '--count',
-                              str(count)], env=env, capture_output=True, text=True,
-                             timeout=300, check=True).stdout
+        out = subprocess.run([*tool, 'ping', '--count', str(count),
+                              *(['--relay'] if relay else [])], env=env, capture_output=True,
+                             text=True, timeout=300, check=True).stdout
     finally:
-        echo.terminate()
-        echo.wait(30)
+        for h in helpers:
+            h.terminate()
+            h.wait(30)
     rtt = sorted(json.loads(out)['rtt_s'])
     return {'n': len(rtt), 'median_us': statistics.median(rtt) * 1e6,
             'p99_us': rtt[int(0.99 * (len(rtt) - 1))] * 1e6,
@@ -120,7 +125,11 @@ def main() -> int:
     p.add_argument('--quick', action='store_true', help='short runs (a smoke check)')
     p.add_argument('--json', type=Path, default=_env.ROOT / 'log' / 'bench.json')
     p.add_argument('--profile', action='store_true', help='also profile a lockstep run')
+    p.add_argument('--allocator-hop', action='store_true',
+                   help='only measure the cost of one more process in the loop (3 pairs)')
     args = p.parse_args()
+    if args.allocator_hop:
+        return allocator_hop(1000 if args.quick else 5000)
     duration = ['--duration', '30'] if args.quick else []
     results = {'machine': {'cpu': cpu_model(), 'cores': os.cpu_count(),
                            'python': platform.python_version()}}
@@ -152,6 +161,21 @@ def main() -> int:
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(results, indent=2) + '\n')
     print(f'bench: results written to {args.json}')
+    return 0
+
+
+def allocator_hop(count: int, pairs: int = 3) -> int:
+    """Print the round trip with and without a third process on the loop, alternating."""
+    rows = []
+    for i in range(pairs):
+        two, three = floor(count), floor(count, relay=True)
+        rows.append((two['median_us'], three['median_us']))
+        print(f'pair {i + 1}: controller-plant loop {two["median_us"]:.0f} us, through a relay '
+              f'{three["median_us"]:.0f} us: +{three["median_us"] - two["median_us"]:.0f} us '
+              f'({three["median_us"] / two["median_us"]:.2f} x)', flush=True)
+    extra = statistics.median(b - a for a, b in rows)
+    print(f'one more process on the loop adds a median {extra:.0f} us per round trip '
+          f'(median of {pairs} pairs of {count} round trips each)')
     return 0
 
 

@@ -90,6 +90,12 @@ def test_the_allocator_node_sends_what_the_core_allocates_and_zero_on_the_way_ou
         assert a.header.stamp.sec == k and a.header.frame_id == 'base_link'
         assert (a.wrench.force.x, a.wrench.torque.z) == pytest.approx(
             (expected.surge, expected.yaw))
+    # The SIL's plant allocates inside itself: the same setpoints as the node on the boat.
+    from ship_plant.thruster_dynamics import SimulatedThrusters
+    plant = SimulatedThrusters(otter.thrusters, otter.allocation, 0.02)
+    for k, (tau_u, tau_r) in enumerate(commands[:3]):
+        plant.step(tau_u, tau_r)
+        assert (got['port'][k], got['starboard'][k]) == pytest.approx(plant.setpoints)
     assert got['achieved'][1].wrench.force.x < 300.0  # saturated: yaw first, surge cut
     assert got['achieved'][1].wrench.torque.z == pytest.approx(50.0)
     assert got['port'][-1] == 0.0 and got['starboard'][-1] == 0.0, log  # zero on the way out

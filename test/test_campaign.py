@@ -49,6 +49,41 @@ def test_a_spec_expands_to_seeded_validated_runs(tmp_path):
     assert runs[0]['scenario']['gains']['k'] == 0.03 and runs[0]['scenario']['duration'] == 10
 
 
+def test_a_campaign_draws_the_vessel_and_its_actuators(tmp_path):
+    """A vessel in the grid brings its hull, model, limits, thrusters and tuned gains.
+
+    The per-thruster fields take one number for every thruster, and astern_ratio sets each
+    k_astern from its k_ahead; the base's own gains stay the run's.
+    """
+    from ship_sil.vessels import load_vessel
+    spec = {'name': 'vessels', 'steady_after': 5,
+            'scenario': {'base': 'paper', 'duration': 10, 'controller': {
+                'law': 'robust', 'robust': {'guidance_gain': 0.04}}},
+            'grid': {'vessel': ['paper', 'cybership2', 'otter']}}
+    runs = expand(load_spec(_spec(tmp_path, spec)), tmp_path)
+    paper, cs2, otter = (r['scenario'] for r in runs)
+    from ship_sil.scenario import scenario_from_dict
+    assert paper['model'] == scenario_from_dict({'base': 'paper'}).to_dict()['model']
+    assert 'thrusters' not in paper and paper['controller']['robust']['ki'] == 0.0
+    v = load_vessel('cybership2')
+    assert cs2['vessel'] == 'cybership2' and cs2['hull']['d23'] == 7.25
+    assert cs2['limits']['tau_u_max'] == 2.0 and cs2['model']['d22'] == pytest.approx(
+        v.nominal_model().d22)
+    assert cs2['controller']['robust']['ki'] == 0.003  # the vessel's tuned gain
+    assert cs2['controller']['robust']['guidance_gain'] == 0.04  # the spec's own stays
+    assert otter['thrusters']['k_ahead'] == [0.01108, 0.01108]
+    spec = {**spec, 'scenario': {**spec['scenario'], 'vessel': 'otter'}, 'grid': {},
+            'random': {'n': 3, 'seed': 2, 'fields': {
+                'thrusters.time_constant': {'uniform': [0.05, 0.5]},
+                'thrusters.deadband': {'uniform': [0.0, 10.0]},
+                'thrusters.astern_ratio': {'uniform': [0.4, 0.8]}}}}
+    for r in expand(load_spec(_spec(tmp_path, spec)), tmp_path):
+        t, o = r['scenario']['thrusters'], r['overrides']
+        assert t['time_constant'] == [o['thrusters.time_constant']] * 2
+        assert t['deadband'] == [o['thrusters.deadband']] * 2
+        assert t['k_astern'] == pytest.approx([o['thrusters.astern_ratio'] * 0.01108] * 2)
+
+
 @pytest.mark.parametrize('change, expected', [
     ({'colour': 1}, 'colour: unknown key'),
     ({'grid': {'gains.kk': [1]}}, 'gains.kk: no such scenario field'),
@@ -56,6 +91,12 @@ def test_a_spec_expands_to_seeded_validated_runs(tmp_path):
     ({'random': {'n': 2, 'fields': {'gains.k': {'gauss': [0, 1]}}}}, 'random.fields.gains.k'),
     ({'random': {'n': 0}}, 'random: expected'),
     ({'name': 'a b'}, 'name: use letters'),
+    ({'grid': {'vessel': ['titanic']}, 'random': None},
+     "vessel: 'titanic' is not a vessel of the library"),
+    ({'grid': {'vessel': ['paper'], 'thrusters.deadband': [1.0]}, 'random': None},
+     "thrusters.deadband: the scenario's vessel has no thrusters"),
+    ({'grid': {'vessel': ['otter'], 'thrusters.astern_ratio': [0]}, 'random': None},
+     'thrusters.astern_ratio: expected a number > 0'),
 ])
 def test_bad_specs_are_one_line(tmp_path, change, expected):
     path = _spec(tmp_path, {**SMALL, **change})

@@ -214,10 +214,10 @@ def test_anti_windup_keeps_the_integral_bounded_under_tight_limits():
         assert math.hypot(after.integral_x, after.integral_y) <= gains.integral_max + 1e-12
         assert all(math.isfinite(v) for v in after[:9])
         assert math.hypot(after.current_x, after.current_y) <= gains.current_max + 1e-12
-        if was_saturated:
+        if was_saturated:  # frozen: the same level I, on the path's normal of the sample
             assert not after.integrating
-            assert (after.integral_x, after.integral_y) == (before.integral_x,
-                                                            before.integral_y)
+            assert math.hypot(after.integral_x, after.integral_y) == pytest.approx(
+                math.hypot(before.integral_x, before.integral_y), abs=1e-15)
             frozen += 1
     assert frozen > 100
     assert any(s.integrating for _, s in seen)  # it does integrate when not saturated
@@ -408,3 +408,30 @@ def test_soft_clip():
     x = 0.95
     assert (soft_clip(x + h, 1.0, 0.9)[0] - soft_clip(x - h, 1.0, 0.9)[0]) / (2 * h) == \
         pytest.approx(soft_clip(x, 1.0, 0.9)[1], rel=1e-6)
+
+
+def test_the_estimator_takes_the_wrench_the_allocation_achieves():
+    """With thrusters, a command the propellers cannot make is booked as what they make.
+
+    The Otter asked for 130 N and 50 N m at once: each is within its limit alone, together
+    they are not, and yaw first cuts the surge force. The estimator's model must then be
+    pushed by the cut surge force, and the integral frozen (the allocation saturated).
+    """
+    from ship_core.allocation import Allocator
+    from ship_sil.vessels import load_vessel
+    otter = load_vessel('otter')
+    allocator = Allocator(otter.thrusters, otter.allocation)
+    made = allocator.allocate(130.0, 50.0)
+    assert made.saturated and made.yaw == pytest.approx(50.0) and made.surge < 120.0
+    ctl = RobustController(otter.nominal_model(), RobustGains(), otter.limits,
+                           allocator=allocator)
+    plain = RobustController(otter.nominal_model(), RobustGains(), otter.limits)
+    ref = Reference(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    for c in (ctl, plain):  # far behind and across: both channels at their limits
+        cmd = c.compute(-40.0, -30.0, 0.0, 1.0, 0.0, 0.0, ref)
+    achieved = allocator.allocate(cmd.tau_u, cmd.tau_r)
+    assert achieved.saturated and achieved.surge < cmd.tau_u - 5.0  # the case is real
+    assert ctl._last.tau_u == pytest.approx(achieved.surge)
+    assert ctl._last.tau_r == pytest.approx(achieved.yaw)
+    assert (plain._last.tau_u, plain._last.tau_r) == (cmd.tau_u, cmd.tau_r)
+    assert ctl._last.saturated

@@ -25,8 +25,12 @@ hull:
   n_rr: 0.75
 nominal:
   speed: 0.3
-  sway: 0.03
-  yaw_rate: 0.1
+  sway: 0.15
+  yaw_rate: 0.3
+robust_gains:
+  current_gain: 0.1
+  ki: 0.003
+  integral_radius: 2.0
 limits:
   tau_u_max: 2.0
   tau_r_max: 1.5

@@ -27,6 +27,13 @@
     report_timing: false
     # realtime and external: command zero when odometry or reference is older than this [s]; > 0
     stale_timeout: 0.5
+    allocation:
+      # what is kept when a thrust saturates; one of yaw_first, surge_first, weighted
+      priority: yaw_first
+      # weighted: weight of the surge force error [1/N]; > 0
+      surge_weight: 1.0
+      # weighted: weight of the yaw moment error [1/(N m)]; > 0
+      yaw_weight: 1.0
     controller:
       # tracking law: paper (eq. (21)-(52)) or robust (current and force estimate, crab-angle reference); one of paper, robust
       law: paper
@@ -59,7 +66,7 @@
         current_max: 2.0
         # kappa_g: the cross-track convergence rate of the guidance near the path [1/s]; >= 0
         guidance_gain: 0.05
-        # largest magnitude of the integral term iota [m/s]; >= 0
+        # largest magnitude I of the integral term iota [m/s]; >= 0
         integral_max: 0.2
         # integrate only while the position error is below [m]; > 0
         integral_radius: 0.5
@@ -67,7 +74,7 @@
         k: 0.03
         # position gain k1 (K1 = k1 I) [1/s]; >= 0
         k1: 0.01
-        # integral gain k_i of the position error (d iota / dt = k_i X_e) [1/s^2]; >= 0
+        # integral gain k_i of the cross-track error (iota = I n on the path's left normal n, dI / dt = k_i X_e . n) [1/s^2]; >= 0
         ki: 0.0
         # weight q of z_v in V3 = V2 + (q z_v^2 + psi_e^2) / 2 (the paper: 1); the heading answers a sway error by q mu u z_v; > 0
         kv: 1.0
@@ -130,3 +137,28 @@
       m22: 250.0
       # yaw inertia m33 (moment of inertia plus added) [kg m^2]; > 0
       m33: 80.0
+    thrusters:
+      # direction of each thrust, from +x towards +y [rad]
+      angle: []
+      # an input below this magnitude makes no thrust [input]
+      deadband: []
+      # unit of the input n (a propeller speed, or 1 for a normalised command); one of rad/s, rpm, 1
+      input_unit: rad/s
+      # thrust coefficient ahead, T = k n|n| for n >= 0 [N per input^2]
+      k_ahead: []
+      # thrust coefficient astern, T = k n|n| for n < 0 [N per input^2]
+      k_astern: []
+      # largest input (ahead) [input]
+      n_max: []
+      # smallest input (astern, <= 0) [input]
+      n_min: []
+      # comma-separated names of the thrusters (empty: none, the wrench acts as commanded)
+      names: ''
+      # fastest change of the input (0: no limit) [input/s]
+      rate_max: []
+      # first-order lag of the propeller (0: none) [s]
+      time_constant: []
+      # position of each thruster ahead of the origin [m]
+      x: []
+      # position of each thruster to port of the origin [m]
+      y: []

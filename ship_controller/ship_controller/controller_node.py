@@ -41,11 +41,13 @@ from ship_controller.pairing import (LAW_FAILED, LockstepPairing, OK, RealtimePa
                                      STALE_WHAT, Watchdog)
 from ship_controller.ros_messages import (diagnostics_fields, DiagnosticsCdr, estimate_msg,
                                           watchdog_fields, zero_fields)
+from ship_core.allocation import AllocationConfig
 from ship_core.config import from_dict
 from ship_core.limits import ActuatorLimits
 from ship_core.limits import implausible_state, plausible_state
 from ship_core.model import ShipParams
 from ship_core.reference import plausible_reference
+from ship_core.thrusters import Thrusters
 from ship_interfaces.msg import ControllerDiagnostics, ControllerEstimate, ReferenceState
 from ship_ros_common.conversions import OdometryCdr, WrenchCdr
 from ship_ros_common.parameters import declare_record, declare_simple, read_record
@@ -60,7 +62,8 @@ from ship_ros_common.topics import (QOS_DATA, TOPIC_COMMAND, TOPIC_DIAGNOSTICS, 
 from ship_ros_common.usage import own_arguments
 
 RECORDS = (('model', ShipParams()), ('gains', Gains()), ('limits', ActuatorLimits()),
-           ('controller', LawChoice()))
+           ('controller', LawChoice()), ('thrusters', Thrusters()),
+           ('allocation', AllocationConfig()))
 #: The core's statuses as ControllerDiagnostics statuses (the same values).
 STATUS = {OK: ControllerDiagnostics.STATUS_OK,
           STALE_ODOMETRY: ControllerDiagnostics.STATUS_STALE_ODOMETRY,
@@ -105,7 +108,7 @@ class ControllerNode(Node):
             cfg[name] = from_dict(type(default), read_record(self, name + '.', default),
                                   name + '.')
         self.law = make_law(cfg['controller'], cfg['model'], cfg['gains'], cfg['limits'],
-                            1.0 / rate)
+                            1.0 / rate, cfg['thrusters'], cfg['allocation'])
         self.period_ns = period_ns(rate)
         self.last_step = int(round(duration * rate)) - 1 if duration else None
         self.pub_cmd = self.create_publisher(WrenchStamped, TOPIC_COMMAND, QOS_DATA)

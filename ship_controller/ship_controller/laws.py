@@ -9,9 +9,11 @@ from dataclasses import dataclass
 
 from ship_controller.backstepping import BacksteppingController, Gains
 from ship_controller.robust import RobustController, RobustGains
+from ship_core.allocation import AllocationConfig, Allocator
 from ship_core.config import param, validate
 from ship_core.limits import ActuatorLimits
 from ship_core.model import ShipParams
+from ship_core.thrusters import Thrusters
 
 LAWS = ('paper', 'robust')
 
@@ -29,12 +31,16 @@ class LawChoice:
 
 
 def make_law(choice: LawChoice, model: ShipParams, gains: Gains, limits: ActuatorLimits,
-             period: float):
+             period: float, thrusters: Thrusters = Thrusters(),
+             allocation: AllocationConfig = AllocationConfig()):
     """Return the controller core of choice: its compute() and safe_compute() answer samples.
 
     gains are the paper law's; period [s] is the control period (the robust law's estimator
-    steps with it).
+    steps with it). With thrusters, the robust law's estimator and anti-windup take the
+    wrench their allocation achieves (ship_core.allocation, the allocator's on the boat and
+    the plant's in the SIL), not the command.
     """
     if choice.law == 'robust':
-        return RobustController(model, choice.robust, limits, dt=period)
+        allocator = Allocator(thrusters, allocation) if thrusters.count else None
+        return RobustController(model, choice.robust, limits, dt=period, allocator=allocator)
     return BacksteppingController(model, gains, limits)

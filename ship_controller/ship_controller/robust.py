@@ -216,12 +216,18 @@ error is the guidance's alone and decays at kappa_g at every speed (measured: 0.
 Integral action and anti-windup. The force observer is the integral action of the actuated
 channels (b_hat integrates the momentum residual, so a constant force or current leaves no
 standing error: tested), and the current estimate that of the crab. An integral of the
-position error is available as well: iota' = k_i X_e (odom), entering the guidance G (an
-integral LOS, Borhaug, Pavlov and Pettersen 2008), integrated only while |X_e| <
-``integral_radius`` and the last command was not saturated by the actuator limits
-(conditional integration), |iota| clamped to ``integral_max``; the estimator and the filter
-use the command after the limits, so they do not wind up either. Its default gain is 0: the
-estimator already removes every constant offset.
+cross-track error is available as well: iota = I n, I' = k_i X_e . n, with n the unit normal
+to the left of the path's velocity P1 (an integral LOS, Borhaug, Pavlov and Pettersen 2008,
+on any path: in the path's frame, so that on a circle the integral of a standing radial
+offset grows, where an integral in odom would rotate with it and average out), entering the
+guidance G, integrated only while |X_e| < ``integral_radius`` and the last command was not
+saturated by the actuator limits (conditional integration), |I| clamped to
+``integral_max``; the estimator and the filter use the command after the limits, so they do
+not wind up either. Its default gain is 0: on the paper's ship the estimator removes every
+constant offset. A hull the nominal model fits badly in turns (CyberShip II: a sway force
+from the yaw rate, d23 = 7.25 kg m/s, eight times its sway damping, which the diagonal model
+drops) leaves a standing offset proportional to the sideslip error over kappa_g; the vessel
+file then sets k_i (docs/vessels.md).
 
 What is and is not proven
 -------------------------
@@ -315,11 +321,11 @@ class RobustGains:
                                    'velocities (.inf: none)', '1/s', gt=0.0, allow_inf=True)
     pose_filter: float = param(2.0, 'bandwidth of the state filter on the measured position '
                                'and heading (.inf: none)', '1/s', gt=0.0, allow_inf=True)
-    ki: float = param(0.0, 'integral gain k_i of the position error (d iota / dt = k_i X_e)',
-                      '1/s^2', ge=0.0)
+    ki: float = param(0.0, 'integral gain k_i of the cross-track error (iota = I n on the '
+                      "path's left normal n, dI / dt = k_i X_e . n)", '1/s^2', ge=0.0)
     integral_radius: float = param(0.5, 'integrate only while the position error is below',
                                    'm', gt=0.0)
-    integral_max: float = param(0.2, 'largest magnitude of the integral term iota', 'm/s',
+    integral_max: float = param(0.2, 'largest magnitude I of the integral term iota', 'm/s',
                                 ge=0.0)
     observer_gain: float = param(3.0, 'bandwidth L of the surge and sway force observer',
                                  '1/s', ge=0.0)
@@ -574,6 +580,16 @@ def crab_reference(p: ShipParams, g: RobustGains, ref, current_x: float, current
                          pull, sector)
 
 
+def path_normal(ref) -> tuple:
+    """Return the unit normal to the left of the path's velocity, or None where it stops."""
+    c, s = math.cos(ref.psi), math.sin(ref.psi)
+    px, py = c * ref.u - s * ref.v, s * ref.u + c * ref.v
+    speed = math.hypot(px, py)
+    if speed < 1e-6:
+        return None
+    return -py / speed, px / speed
+
+
 def approach_scale(g: RobustGains, kap: float, ex: float, ey: float, ref) -> tuple:
     """Return (s, a, b): alpha = -kappa s R^T X_e with |alpha| < approach, s'/s = a X.X' + b.
 
@@ -696,9 +712,9 @@ class _Previous(NamedTuple):
     """What compute() keeps of its last call for the next one."""
 
     t: float  # the reference time [s]
-    tau_u: float  # the command after the limits [N]
+    tau_u: float  # the command after the limits, as the allocation achieves it [N]
     tau_r: float  # [N m]
-    saturated: bool  # a limit clipped the command
+    saturated: bool  # a limit clipped the command, or the allocation could not make it
     rc_off: float  # r_ff - r_r, whose backward difference is the crab's yaw acceleration
     yaw_saturated: bool  # the raw yaw demand was beyond tau_r_max (yaw first)
 
@@ -715,12 +731,14 @@ class RobustController:
     the estimator's state between calls, advanced by the elapsed time of the references (or
     dt, the control period, when that is not usable). :attr:`estimate` is the state after
     the last call, :attr:`crab` the crab reference it used, :attr:`bounds` the yaw bounds it
-    kept (at the speed of that call).
+    kept (at the speed of that call). allocator (a :class:`ship_core.allocation.Allocator`
+    of the vessel's thrusters, or None): the estimator and the anti-windup take the wrench it
+    achieves for the command after the limits, and its saturation, instead of the command.
     """
 
     def __init__(self, params: ShipParams, gains: RobustGains = RobustGains(),
                  limits: ActuatorLimits = ActuatorLimits(), dt: float = 0.02,
-                 initial: EstimatorState = ZERO_ESTIMATE):
+                 initial: EstimatorState = ZERO_ESTIMATE, allocator=None):
         if not (dt > 0.0 and math.isfinite(dt)):
             raise ConfigError(f'dt: the control period must be a positive number, got {dt!r}')
         for name in ('observer_gain', 'observer_gain_r', 'current_gain'):
@@ -736,6 +754,7 @@ class RobustController:
         self.estimate = initial
         self.crab: Optional[CrabReference] = None
         self._last: Optional[_Previous] = None
+        self.allocator = allocator
 
     def compute(self, x, y, psi, u, v, r, ref) -> Command:
         """Return the command for ship state (x, y, psi, u, v, r) tracking reference ref.
@@ -789,14 +808,16 @@ class RobustController:
                 d_gamma += h * self.crab.sideslip_offset_d
         fx, fy, fpsi, fu, fv, fr = filtered
         x_e, y_e = fx - ref.x, fy - ref.y
-        integrating = (g.ki > 0.0 and math.hypot(x_e, y_e) < g.integral_radius
+        normal = path_normal(ref) if g.ki > 0.0 else None
+        integrating = (normal is not None and math.hypot(x_e, y_e) < g.integral_radius
                        and not (last is not None and last.saturated))
-        if integrating and h > 0.0:
-            ix += h * g.ki * x_e
-            iy += h * g.ki * y_e
-            mag = math.hypot(ix, iy)
-            if mag > g.integral_max:
-                ix, iy = ix * g.integral_max / mag, iy * g.integral_max / mag
+        if normal is not None:  # iota = I n, I' = k_i (X_e . n): n the path's left normal
+            # I from the last iota = I n_last: its length, signed along this sample's n
+            level = math.copysign(math.hypot(ix, iy), ix * normal[0] + iy * normal[1])
+            if integrating and h > 0.0:
+                level += h * g.ki * (x_e * normal[0] + y_e * normal[1])
+                level = max(-g.integral_max, min(g.integral_max, level))
+            ix, iy = level * normal[0], level * normal[1]
         c, s = math.cos(fpsi), math.sin(fpsi)
         self.bounds = yaw_bounds(p, g, self.limits, fu - (c * vx + s * vy))
         crab = crab_reference(p, g, ref, vx, vy, d_theta, d_gamma, x_e, y_e, ix, iy,
@@ -813,7 +834,11 @@ class RobustController:
                          yaw_first)
         # Commit only now: a call that raised leaves the state as it was.
         self.estimate, self.crab = new, crab
-        self._last = _Previous(ref.t, cmd.tau_u, cmd.tau_r, cmd.saturated, rc_off,
+        tau_u, tau_r, saturated = cmd.tau_u, cmd.tau_r, cmd.saturated
+        if self.allocator is not None:  # what the thrusters are asked to make
+            made = self.allocator.allocate(tau_u, tau_r)
+            tau_u, tau_r, saturated = made.surge, made.yaw, saturated or made.saturated
+        self._last = _Previous(ref.t, tau_u, tau_r, saturated, rc_off,
                                abs(cmd.diag.tau_r) > self.limits.tau_r_max)
         return cmd
 

@@ -8,6 +8,7 @@ the file's coefficients were computed from the published ones).
 """
 
 from dataclasses import dataclass
+from typing import Tuple
 
 from ship_core.allocation import AllocationConfig
 from ship_core.config import ConfigError, param, validate
@@ -54,7 +55,24 @@ class Vessel:
                                  'commanded)')
     allocation: AllocationConfig = param(AllocationConfig(), 'how its wrench is shared out '
                                          'to the thrusters')
+    robust_gains: Tuple[Tuple[str, object], ...] = param(
+        (), "the robust law's gains tuned for this vessel: a mapping of controller.robust "
+        'keys, which a scenario with this vessel takes for the keys it does not give')
     source: Source = param(Source(), 'where its numbers come from')
+
+    @staticmethod
+    def _parse_robust_gains(value, where: str) -> tuple:
+        """Return a mapping of gain names to values as sorted (name, value) pairs.
+
+        The names and values are checked against the law's gains where the vessel is loaded
+        (:func:`ship_sil.vessels.load_vessel`): this foundation does not know the laws.
+        """
+        if value is None:
+            return ()
+        if not isinstance(value, dict):
+            raise ConfigError(f'{where}: expected a mapping of controller.robust keys to '
+                              f'values, got {value!r}')
+        return tuple(sorted(value.items()))
 
     def __post_init__(self):
         validate(self)

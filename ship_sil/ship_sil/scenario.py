@@ -263,12 +263,13 @@ def _route_defaults(data: dict, where: str) -> dict:
     return out
 
 
-def _vessel_defaults(data: dict, where: str) -> dict:
+def vessel_defaults(data: dict, where: str) -> dict:
     """Return data with what its vessel gives for the keys it does not give.
 
     ``vessel: NAME`` (or a vessel file): the plant's hull, the nominal model of the planner and
     controller (the vessel's diagonal model at its operating point), the limits, the
-    thrusters and their allocation, each unless the scenario gives its own. A scenario that
+    thrusters and their allocation, each unless the scenario gives its own, and the robust
+    law's gains tuned for the vessel for each gain the scenario does not give. A scenario that
     gives a hull is a resolved one (e.g. a bag's): its vessel is then only the name of where
     the hull came from, and no file is read (it may be on another machine).
     """
@@ -283,6 +284,10 @@ def _vessel_defaults(data: dict, where: str) -> dict:
     for key in ('limits', 'thrusters', 'allocation'):
         if key not in data:
             out[key] = to_dict(getattr(vessel, key))
+    controller = data.get('controller') or {}
+    robust = controller.get('robust') or {} if isinstance(controller, dict) else None
+    if vessel.robust_gains and isinstance(robust, dict):  # else the bad value is named later
+        out['controller'] = {**controller, 'robust': {**dict(vessel.robust_gains), **robust}}
     return out
 
 
@@ -293,7 +298,7 @@ def scenario_from_dict(data: dict, where: str = '') -> Scenario:
     data = dict(data)
     base = data.pop('base', None)
     data = _route_defaults(data, where)
-    data = _vessel_defaults(data, where)
+    data = vessel_defaults(data, where)
     if base is not None:
         if not isinstance(base, str) or base not in BUILTIN:
             raise ConfigError(f'{where}base: must be one of {", ".join(BUILTIN)}, got {base!r}')

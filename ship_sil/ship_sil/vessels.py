@@ -6,6 +6,7 @@ path ending in .yaml or .yml, e.g. a copy edited for one's own boat).
 
 from pathlib import Path
 
+from ship_controller.robust import RobustGains
 from ship_core.config import ConfigError, from_dict
 from ship_core.vessel import Vessel
 
@@ -44,6 +45,8 @@ def load_vessel(name: str, where: str = 'vessel') -> Vessel:
     path = vessel_file(name, where)
     data = load_yaml_file(path, 'vessel file')
     try:
-        return from_dict(Vessel, data)
+        vessel = from_dict(Vessel, data)
+        from_dict(RobustGains, dict(vessel.robust_gains), 'robust_gains.')
     except ConfigError as exc:
         raise ConfigError(f'{where}: {path}: {exc}') from None
+    return vessel

@@ -17,6 +17,14 @@ A spec is YAML::
     bounds: {position_m: 0.1, heading_rad: 0.05}
     lost_m: 2.5                    # a bounded error beyond this: the path is lost [m]
 
+The grid (or a random choice) may name ``vessel`` (a vessel of the library or a vessel file):
+each run then sails that vessel, with the hull, nominal model, limits, thrusters and
+allocation it brings, and its tuned robust-law gains for every gain the base scenario leaves
+at its default; the run's other fields are set on top. The thrusters' per-thruster fields
+take a number for every thruster (``thrusters.time_constant: {uniform: [0.05, 0.5]}``), and
+``thrusters.astern_ratio`` sets each thruster's astern coefficient to that share of its
+ahead one.
+
 The grid (or a random choice) may also name ``controller``: which controller runs, as
 run_sil.py's ``--controller`` takes it (``paper``, the project's node with the scenario's
 law, or the command line of a controller of another project); a campaign so compares
@@ -40,6 +48,12 @@ DISTRIBUTIONS = ('uniform', 'loguniform', 'normal', 'choice')
 BOUNDS = {'position_m': 0.1, 'heading_rad': 0.05}  # the verdict's bounds and their defaults
 #: The field of a grid or a random choice that picks the controller, not a scenario field.
 CONTROLLER = 'controller'
+#: The field that picks the vessel, set before the others (they may be its thrusters').
+VESSEL = 'vessel'
+#: What a vessel brings to a scenario (ship_sil.scenario.vessel_defaults).
+VESSEL_KEYS = ('hull', 'model', 'limits', 'thrusters', 'allocation')
+#: A derived field: every thruster's k_astern = this x its k_ahead.
+ASTERN_RATIO = 'thrusters.astern_ratio'
 #: Longest campaign name: run i's scenario is named <name>_<i:04d> (ship_sil.scenario.NAME_MAX
 #: is 64), with room for ids up to 7 digits.
 NAME_MAX = 56
@@ -55,6 +69,49 @@ def _set(data: dict, dotted: str, value) -> None:
         set_field(data, dotted, value)
     except ConfigError as exc:
         raise SpecError(str(exc)) from None
+
+
+def _set_vessel(data: dict, vessel) -> None:
+    """Make data sail another vessel: drop what its vessel brought, take what this one does."""
+    from ship_controller.robust import RobustGains
+    from ship_core.config import to_dict
+    from ship_sil.scenario import vessel_defaults
+    if not isinstance(vessel, str) or not vessel:
+        raise SpecError(f'{VESSEL}: expected a vessel of the library or a vessel file, got '
+                        f'{vessel!r}')
+    for key in VESSEL_KEYS:
+        data.pop(key, None)
+    robust = (data.get('controller') or {}).get('robust')
+    if isinstance(robust, dict):  # the gains left at their defaults take the vessel's
+        default = to_dict(RobustGains())
+        data['controller']['robust'] = {k: v for k, v in robust.items() if default.get(k) != v}
+    data[VESSEL] = vessel
+    try:
+        data.update(vessel_defaults(data, ''))
+    except ConfigError as exc:
+        raise SpecError(str(exc)) from None
+
+
+def _set_actuator(data: dict, field: str, value) -> bool:
+    """Set a per-thruster field from one number, or the astern ratio; False: not one."""
+    thrusters = data.get('thrusters')
+    if not field.startswith('thrusters.') or not isinstance(thrusters, dict):
+        return False
+    leaf = field.split('.', 1)[1]
+    if field != ASTERN_RATIO and not (isinstance(thrusters.get(leaf), list)
+                                      and isinstance(value, (int, float))
+                                      and not isinstance(value, bool)):
+        return False
+    if not thrusters.get('k_ahead'):
+        raise SpecError(f"{field}: the scenario's vessel has no thrusters")
+    if field == ASTERN_RATIO:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+            raise SpecError(f'{field}: expected a number > 0 (k_astern / k_ahead), got '
+                            f'{value!r}')
+        thrusters['k_astern'] = [value * k for k in thrusters['k_ahead']]
+    else:
+        thrusters[leaf] = [value] * len(thrusters['k_ahead'])
+    return True
 
 
 def _draw(rng: random.Random, field: str, dist):
@@ -182,8 +239,10 @@ def expand(spec: dict, spec_dir: Path) -> list:
             if not isinstance(controller, str) or not controller.strip():
                 raise SpecError(f'{CONTROLLER}: expected paper or a command line (run_sil.py '
                                 f'--controller), got {controller!r}')
+            if VESSEL in overrides:
+                _set_vessel(data, overrides[VESSEL])
             for field, value in overrides.items():
-                if field != CONTROLLER:
+                if field not in (CONTROLLER, VESSEL) and not _set_actuator(data, field, value):
                     _set(data, field, value)
             data['seed'] = int(base.get('seed', 0)) + i
             data['name'] = f'{spec["name"]}_{i:04d}'

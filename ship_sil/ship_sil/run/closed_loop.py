@@ -82,7 +82,8 @@ def build(scenario: Scenario):
     plant = Plant(s.plant_hull, s.initial_state, s.period, s.plant_substeps, s.disturbance,
                   s.limits, seed=s.seed, thrusters=s.thrusters, allocation=s.allocation)
     planner = Planner(s.model, s.path, s.period, s.planner_substeps, init=s.reference_initial)
-    controller = make_law(s.controller, s.model, s.gains, s.limits, s.period)
+    controller = make_law(s.controller, s.model, s.gains, s.limits, s.period, s.thrusters,
+                          s.allocation)
     return plant, planner, controller
 
 

@@ -143,6 +143,8 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
             **parameter_overrides('gains.', s.gains),
             **parameter_overrides('limits.', s.limits),
             **parameter_overrides('controller.', s.controller),
+            **parameter_overrides('thrusters.', s.thrusters),
+            **parameter_overrides('allocation.', s.allocation),
         },
     }
     if not sim_time:

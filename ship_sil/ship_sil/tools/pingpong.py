@@ -5,6 +5,10 @@
 round-trip times as JSON. Same DDS, QoS (RELIABLE, KEEP_ALL) and executor as the SIL's nodes,
 but no work: one lockstep step of the SIL needs at least one such round trip (odometry out,
 command back), so this is the floor its per-step cost is compared with.
+
+``--relay``: a third process, ``relay``, passes every ``pong`` on as ``relayed``, which the
+pinger waits for instead: the round trip of a loop with one more process on it, as a node
+between the controller and the plant (an allocator) would add to every lockstep step.
 """
 
 import argparse
@@ -24,17 +28,20 @@ def main(argv=None) -> int:
     """Run the echo or the pinger."""
     argv = sys.argv if argv is None else argv
     p = argparse.ArgumentParser()
-    p.add_argument('role', choices=('echo', 'ping'))
+    p.add_argument('role', choices=('echo', 'ping', 'relay'))
+    p.add_argument('--relay', action='store_true',
+                   help='ping: wait for the relayed pong (a relay process runs)')
     p.add_argument('--count', type=int, default=5000)
     p.add_argument('--warmup', type=int, default=500)
     p.add_argument('--timeout', type=float, default=60.0)
     args = p.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     rclpy.init(args=argv)
     node = Node(f'pingpong_{args.role}')
-    out_topic, in_topic = ('ping', 'pong') if args.role == 'ping' else ('pong', 'ping')
+    out_topic, in_topic = {'ping': ('ping', 'relayed' if args.relay else 'pong'),
+                           'echo': ('pong', 'ping'), 'relay': ('relayed', 'pong')}[args.role]
     pub = node.create_publisher(Float64, out_topic, QOS_DATA)
     received = []
-    if args.role == 'echo':
+    if args.role != 'ping':
         node.create_subscription(Float64, in_topic, pub.publish, QOS_DATA)
     else:
         node.create_subscription(Float64, in_topic, lambda m: received.append(
@@ -44,7 +51,7 @@ def main(argv=None) -> int:
     rc = 0
     try:
         deadline = time.monotonic() + args.timeout
-        if args.role == 'echo':  # until stopped (SIGINT) or the timeout
+        if args.role != 'ping':  # until stopped (SIGINT) or the timeout
             while time.monotonic() < deadline:
                 executor.spin_once(timeout_sec=0.5)
             return 0
@@ -70,7 +77,7 @@ def main(argv=None) -> int:
         print(f'pingpong: {exc}', file=sys.stderr)
         rc = 1
     except (KeyboardInterrupt, ExternalShutdownException):
-        rc = 0 if args.role == 'echo' else 130
+        rc = 0 if args.role != 'ping' else 130
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
