@@ -10,6 +10,7 @@
   <exec_depend>ship_core</exec_depend>
   <exec_depend>ship_ros_common</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
 

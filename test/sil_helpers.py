@@ -74,3 +74,88 @@ def children(pid: int) -> dict:
         except (OSError, IndexError, ValueError):
             continue
     return out
+
+
+#: The boat-side allocator's params file with the Otter's propellers.
+ALLOCATOR_CONFIG = ROOT / 'ship_allocator' / 'config' / 'allocator.yaml'
+
+
+def allocator_exchange(commands, tmp_path, *args, config=ALLOCATOR_CONFIG,
+                       names=('port', 'starboard'), suffix='thrust', extra=(), velocity=None):
+    """Run the allocator node over DDS: send commands, return (what it sent, exit code, log).
+
+    args: more --ros-args of the node (e.g. '-p', 'output:=normalised'). What it sent:
+    got[name] the Float64 setpoints on thrusters/<name>/<suffix>, got[f'{name}/{e}'] those on
+    thrusters/<name>/<e> for e in extra (e.g. 'pos'), got['achieved'] the achieved wrenches,
+    each in order, with the zero thrust sent on the way out (Ctrl-C) last. velocity: one
+    odometry (u, v, r) sent before the commands (the rudders' inflow).
+    """
+    import os
+    import signal
+    import time
+
+    import rclpy
+    from geometry_msgs.msg import WrenchStamped
+    from nav_msgs.msg import Odometry
+    from rclpy.executors import SingleThreadedExecutor
+    from ship_ros_common.topics import QOS_DATA
+    from ship_sil.run.isolation import claim_domain, release_domain
+    from std_msgs.msg import Float64
+    domain = claim_domain()
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node('probe', namespace='/ship', context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    topics = {name: f'thrusters/{name}/{suffix}' for name in names}
+    topics.update({f'{name}/{e}': f'thrusters/{name}/{e}' for name in names for e in extra})
+    got = {key: [] for key in [*topics, 'achieved']}
+    for key, topic in topics.items():
+        node.create_subscription(Float64, topic, lambda m, k=key: got[k].append(m.data),
+                                 QOS_DATA)
+    node.create_subscription(WrenchStamped, 'thrusters/achieved_wrench',
+                             got['achieved'].append, QOS_DATA)
+    pub = node.create_publisher(WrenchStamped, 'cmd_wrench', QOS_DATA)
+    pub_odom = node.create_publisher(Odometry, 'odom', QOS_DATA)
+    log = tmp_path / 'allocator.log'
+    with open(log, 'w') as out:
+        proc = subprocess.Popen([sys.executable, '-m', 'ship_allocator.allocator_node',
+                                 '--ros-args', '-r', '__ns:=/ship', '--params-file',
+                                 str(config), *args],
+                                env=dict(os.environ, ROS_DOMAIN_ID=str(domain)), stdout=out,
+                                stderr=subprocess.STDOUT)
+    try:
+        deadline = time.monotonic() + 60.0
+        while (pub.get_subscription_count() < 1 or (velocity is not None and
+                                                    pub_odom.get_subscription_count() < 1)
+               or any(node.count_publishers('/ship/' + t) < 1 for t in topics.values())) \
+                and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+        time.sleep(0.5)  # let the subscriptions match the node's writers too
+        if velocity is not None:
+            odom = Odometry()
+            odom.twist.twist.linear.x, odom.twist.twist.linear.y = velocity[:2]
+            odom.twist.twist.angular.z = velocity[2]
+            pub_odom.publish(odom)
+            time.sleep(0.5)  # the node takes the velocity before the first command
+        for k, (tau_u, tau_r) in enumerate(commands):
+            msg = WrenchStamped()
+            msg.header.stamp.sec = k
+            msg.header.frame_id = 'base_link'
+            msg.wrench.force.x, msg.wrench.torque.z = tau_u, tau_r
+            pub.publish(msg)
+        deadline = time.monotonic() + 30.0
+        while len(got['achieved']) < len(commands) and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+        proc.send_signal(signal.SIGINT)
+        code = proc.wait(30)
+        deadline = time.monotonic() + 5.0  # the zero thrust sent on the way out
+        while len(got[names[0]]) <= len(commands) and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+        release_domain(domain)
+    return got, code, log.read_text()

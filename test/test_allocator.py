@@ -1,78 +1,14 @@
 """The boat-side allocator node over real DDS: cmd_wrench in, per-thruster setpoints out."""
 
 import math
-import os
-import signal
 import subprocess
 import sys
-import time
 
 from conftest import ROOT
 import pytest
+from sil_helpers import allocator_exchange
 
 pytestmark = pytest.mark.ros
-
-CONFIG = ROOT / 'ship_allocator' / 'config' / 'allocator.yaml'
-
-
-def _start(domain, tmp_path, *extra):
-    log = open(tmp_path / 'allocator.log', 'w')
-    return subprocess.Popen([sys.executable, '-m', 'ship_allocator.allocator_node',
-                             '--ros-args', '-r', '__ns:=/ship', '--params-file', str(CONFIG),
-                             *extra], env=dict(os.environ, ROS_DOMAIN_ID=str(domain)),
-                            stdout=log, stderr=subprocess.STDOUT), tmp_path / 'allocator.log'
-
-
-def _exchange(output, commands, tmp_path):
-    """Start the node, send commands, return (setpoints per thruster, achieved, exit, log)."""
-    import rclpy
-    from geometry_msgs.msg import WrenchStamped
-    from rclpy.executors import SingleThreadedExecutor
-    from ship_ros_common.topics import QOS_DATA
-    from ship_sil.run.isolation import claim_domain, release_domain
-    from std_msgs.msg import Float64
-    domain = claim_domain()
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=domain)
-    node = rclpy.create_node('probe', namespace='/ship', context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    suffix = 'thrust' if output == 'thrust' else 'command'
-    got = {'port': [], 'starboard': [], 'achieved': []}
-    for name in ('port', 'starboard'):
-        node.create_subscription(Float64, f'thrusters/{name}/{suffix}',
-                                 lambda m, n=name: got[n].append(m.data), QOS_DATA)
-    node.create_subscription(WrenchStamped, 'thrusters/achieved_wrench',
-                             got['achieved'].append, QOS_DATA)
-    pub = node.create_publisher(WrenchStamped, 'cmd_wrench', QOS_DATA)
-    proc, log = _start(domain, tmp_path, '-p', f'output:={output}')
-    try:
-        deadline = time.monotonic() + 60.0
-        while (pub.get_subscription_count() < 1 or node.count_publishers(
-                f'/ship/thrusters/port/{suffix}') < 1) and time.monotonic() < deadline:
-            ex.spin_once(timeout_sec=0.05)
-        time.sleep(0.5)  # let the subscriptions match the node's writers too
-        for k, (tau_u, tau_r) in enumerate(commands):
-            msg = WrenchStamped()
-            msg.header.stamp.sec = k
-            msg.header.frame_id = 'base_link'
-            msg.wrench.force.x, msg.wrench.torque.z = tau_u, tau_r
-            pub.publish(msg)
-        deadline = time.monotonic() + 30.0
-        while len(got['achieved']) < len(commands) and time.monotonic() < deadline:
-            ex.spin_once(timeout_sec=0.05)
-        proc.send_signal(signal.SIGINT)
-        code = proc.wait(30)
-        deadline = time.monotonic() + 5.0  # the zero thrust sent on the way out
-        while len(got['port']) <= len(commands) and time.monotonic() < deadline:
-            ex.spin_once(timeout_sec=0.05)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
-        release_domain(domain)
-    return got, code, log.read_text()
 
 
 def test_the_allocator_node_sends_what_the_core_allocates_and_zero_on_the_way_out(tmp_path):
@@ -81,7 +17,7 @@ def test_the_allocator_node_sends_what_the_core_allocates_and_zero_on_the_way_ou
     otter = load_vessel('otter')
     core = Allocator(otter.thrusters, AllocationConfig())
     commands = [(100.0, 10.0), (300.0, 50.0), (-50.0, -20.0), (math.nan, 1.0)]
-    got, code, log = _exchange('thrust', commands, tmp_path)
+    got, code, log = allocator_exchange(commands, tmp_path, '-p', 'output:=thrust')
     assert len(got['achieved']) == 4, log
     for k, (tau_u, tau_r) in enumerate(commands):
         expected = core.allocate(*((tau_u, tau_r) if math.isfinite(tau_u) else (0.0, 0.0)))
@@ -101,7 +37,8 @@ def test_the_allocator_node_normalises_for_escs(tmp_path):
     from ship_sil.vessels import load_vessel
     t = load_vessel('otter').thrusters
     thrusts = Allocator(t, AllocationConfig()).allocate(100.0, 10.0).thrusts
-    got, code, log = _exchange('normalised', [(100.0, 10.0), (1e4, 0.0)], tmp_path)
+    got, code, log = allocator_exchange([(100.0, 10.0), (1e4, 0.0)], tmp_path, '-p',
+                                        'output:=normalised', suffix='command')
     assert len(got['achieved']) == 2, log
     for i, name in enumerate(('port', 'starboard')):
         assert got[name][0] == pytest.approx(math.sqrt(thrusts[i] / 0.01108) / 103.9)

@@ -9,7 +9,7 @@ import pytest
 from ship_sil.analysis.tracking import settling_time
 from ship_sil.run.closed_loop import simulate
 from ship_sil.scenario import BUILTIN
-from sil_helpers import published_counts, read_mcap, run_sil
+from sil_helpers import allocator_exchange, published_counts, read_mcap, run_sil
 import yaml
 
 pytestmark = pytest.mark.ros
@@ -182,17 +182,17 @@ def test_bad_arguments_exit_2_without_traceback(tmp_path):
     assert not (ROOT / 'bags' / 'nope').exists()
 
 
-def test_a_vessel_with_thrusters_over_dds_matches_the_offline_loop(tmp_path):
-    """The Otter's hull and propellers in the plant node give the offline loop's run.
+def _vessel_line_over_dds(vessel, speed, tmp_path):
+    """Run 10 s of a vessel on a line through the SIL; return (bag messages, offline, odom).
 
-    thrusters.* and model.* parameters; odometry and commands sample for sample.
+    The odometry is checked against the offline loop's, sample for sample.
     """
     from ship_sil.scenario import load_scenario
-    scenario_file = tmp_path / 'otter_line.yaml'
+    scenario_file = tmp_path / f'{vessel}_line.yaml'
     scenario_file.write_text(
-        'name: otter_line\nvessel: otter\nduration: 10\n'
-        'path: {kind: line, speed: 1.5, heading: 0.0}\n'
-        'reference_initial: {equilibrium: true}\ninitial_state: {y: 0.5, u: 1.5}\n'
+        f'name: {vessel}_line\nvessel: {vessel}\nduration: 10\n'
+        f'path: {{kind: line, speed: {speed}, heading: 0.0}}\n'
+        f'reference_initial: {{equilibrium: true}}\ninitial_state: {{y: 0.5, u: {speed}}}\n'
         'controller: {law: robust}\n')
     bag = tmp_path / 'bag'
     run_sil('--scenario', scenario_file, '--out', bag, '--no-visuals')
@@ -201,6 +201,15 @@ def test_a_vessel_with_thrusters_over_dds_matches_the_offline_loop(tmp_path):
     odom = sorted(msgs['/ship/odom'], key=lambda x: x[0])
     xy = np.array([[m.pose.pose.position.x, m.pose.pose.position.y] for _, m, _ in odom])
     assert len(xy) == 500 and np.abs(xy - offline.state[:, :2]).max() <= 1e-6
+    return msgs, offline, odom
+
+
+def test_a_vessel_with_thrusters_over_dds_matches_the_offline_loop(tmp_path):
+    """The Otter's hull and propellers in the plant node give the offline loop's run.
+
+    thrusters.* and model.* parameters; odometry and commands sample for sample.
+    """
+    msgs, offline, _ = _vessel_line_over_dds('otter', 1.5, tmp_path)
     cmd = sorted(msgs['/ship/cmd_wrench'], key=lambda x: x[0])
     tau = np.array([[m.wrench.force.x, m.wrench.torque.z] for _, m, _ in cmd])
     assert np.abs(tau - offline.commanded).max() <= 1e-6
@@ -217,3 +226,49 @@ def test_a_vessel_with_thrusters_over_dds_matches_the_offline_loop(tmp_path):
     setpoints = sorted(msgs['/ship/thrusters/setpoint'], key=lambda x: x[0])
     asked = np.array([list(m.effort) for _, m, _ in setpoints])
     assert len(asked) == 500 and asked.max() <= 119.62 and asked.min() >= -66.67
+
+
+def test_a_propeller_and_rudder_over_dds_the_plants_actuator_topics_and_the_allocator(
+        tmp_path):
+    """The KVLCC2 through the SIL, then its boat-side allocator.
+
+    The plant node: odometry as the offline loop's; thrusters/setpoint and thrusters/state
+    carry the propeller and the rudder angle (main/angle), turned at most 15.8 deg/s within
+    +-35 deg. The allocator node (config/allocator_kvlcc2.yaml): thrusters/main/thrust and
+    thrusters/main/pos as the core allocates them at the odometry's velocity.
+    """
+    from ship_core.allocation import SteeredAllocator
+    from ship_sil.vessels import load_vessel
+    msgs, _, odom = _vessel_line_over_dds('kvlcc2', 1.0, tmp_path)
+    states = sorted(msgs['/ship/thrusters/state'], key=lambda x: x[0])
+    setpoints = sorted(msgs['/ship/thrusters/setpoint'], key=lambda x: x[0])
+    assert len(states) == len(setpoints) == 500
+    assert all(list(m.name) == ['main', 'main/angle'] for _, m, _ in states + setpoints)
+    angle = np.array([m.position[1] for _, m, _ in states])
+    asked = np.array([m.position[1] for _, m, _ in setpoints])
+    steps = np.abs(np.diff(np.concatenate([[0.0], angle])))
+    assert steps.max() <= 0.27576 * 0.02 + 1e-12 and np.abs(asked).max() <= 0.61087
+    assert np.abs(angle).max() > 0.05  # the rudder steered
+    rates = np.array([m.velocity[1] for _, m, _ in states])
+    assert np.abs(rates * 0.02 - np.diff(np.concatenate([[0.0], angle]))).max() < 1e-12
+    thrust = np.array([m.effort[0] for _, m, _ in states])
+    assert thrust.min() > 0.0 and np.array([m.effort[1] for _, m, _ in states]).any()
+    # the boat-side allocator at the last odometry's velocity, the bag's commands
+    cmd = sorted(msgs['/ship/cmd_wrench'], key=lambda x: x[0])
+    commands = [(m.wrench.force.x, m.wrench.torque.z) for _, m, _ in cmd][::25]
+    twist = odom[-1][1].twist.twist
+    velocity = (twist.linear.x, twist.linear.y, twist.angular.z)
+    config = ROOT / 'ship_allocator' / 'config' / 'allocator_kvlcc2.yaml'
+    got, code, log = allocator_exchange(commands, tmp_path, config=config, names=('main',),
+                                        extra=('pos',), velocity=velocity)
+    assert len(got['achieved']) == len(commands), log
+    vessel = load_vessel('kvlcc2')
+    core = SteeredAllocator(vessel.thrusters, vessel.allocation)
+    want = [core.allocate(*tau, velocity) for tau in commands]
+    assert got['main'][:-1] == pytest.approx([w.thrusts[0] for w in want], abs=1e-12)
+    assert got['main'][-1] == 0.0 and code == 130, log  # zero thrust on the way out
+    assert got['main/pos'] == pytest.approx([w.angles[0] for w in want], abs=1e-12)
+    assert max(abs(a) for a in got['main/pos']) > 0.01
+    a = got['achieved'][-1].wrench
+    assert (a.force.x, a.force.y, a.torque.z) == pytest.approx(
+        (want[-1].surge, want[-1].sway, want[-1].yaw), abs=1e-9)

@@ -12,6 +12,16 @@ thruster of ``thrusters.names`` and the wrench those setpoints make:
   frame): force.x, force.y and torque.z that the allocated thrusts make, within each
   thruster's range (``allocation.priority`` says what is kept when they saturate).
 
+With azimuths or propellers with rudders (``thrusters.kinds``) the allocation is
+ship_core.allocation.SteeredAllocator, and each azimuth and rudder also gets its angle on
+``thrusters/<name>/pos`` (std_msgs/Float64 [rad], VRX's convention: the azimuth's direction
+from +x towards +y, the rudder angle > 0 turning the ship to port), published before its
+thrust. A rudder's force needs the water over it: the node then subscribes ``odom``
+(nav_msgs/Odometry) and takes its body-frame twist (u, v, r) as the ship's velocity through
+the water (no current known on the boat), and its propeller's last allocated thrust as the
+thrust of the race; before the first odometry the ship is taken at rest. On the way out the
+angles stay where they are.
+
 The thrusters and the allocation are the vessel's (``thrusters.*``, ``allocation.*``; the
 params file ``config/allocator.yaml`` has the Otter USV's), the allocation the one the SIL's
 plant makes (ship_core.allocation). A command that is not finite or beyond MAX_EFFORT gets
@@ -19,19 +29,22 @@ zero thrust; on every way out (Ctrl-C, shutdown) zero thrust is sent. Imports ne
 simulator nor the SIL tooling.
 """
 
+import math
 import signal
 import sys
 
 from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from ship_core.allocation import (AllocationConfig, Allocator, OUTPUTS, setpoint_values)
+from ship_core.allocation import (AllocationConfig, Allocator, OUTPUTS, setpoint_values,
+                                  SteeredAllocator)
 from ship_core.config import ConfigError, from_dict
 from ship_core.limits import plausible_command
 from ship_core.thrusters import Thrusters
 from ship_ros_common.conversions import command_of
 from ship_ros_common.parameters import declare_record, declare_simple, read_record
 from ship_ros_common.runner import run_node
-from ship_ros_common.topics import QOS_DATA, TOPIC_ACHIEVED_WRENCH, TOPIC_COMMAND
+from ship_ros_common.topics import QOS_DATA, TOPIC_ACHIEVED_WRENCH, TOPIC_COMMAND, TOPIC_ODOM
 from ship_ros_common.usage import own_arguments
 from std_msgs.msg import Float64
 
@@ -57,12 +70,22 @@ class AllocatorNode(Node):
         if not self.thrusters.count:
             raise ConfigError("thrusters.names: no thrusters; give the vessel's thrusters "
                               '(e.g. --params-file share/ship_allocator/config/allocator.yaml)')
+        steered = not self.thrusters.all_fixed
         try:
-            self.allocator = Allocator(self.thrusters, cfg['allocation'])
+            kind = SteeredAllocator if steered else Allocator
+            self.allocator = kind(self.thrusters, cfg['allocation'])
         except ValueError as exc:
             raise ConfigError(f'thrusters: {exc}') from None
+        names = self.thrusters.name_list
+        self.pub_angles = [(i, self.create_publisher(Float64, f'thrusters/{names[i]}/pos',
+                                                     QOS_DATA)) for i in self.thrusters.steered]
         self.pubs = [self.create_publisher(Float64, f'thrusters/{n}/{SUFFIX[self.output]}',
-                                           QOS_DATA) for n in self.thrusters.name_list]
+                                           QOS_DATA) for n in names]
+        self.velocity = (0.0, 0.0, 0.0)  # the ship's (u, v, r), from odom (rudders only)
+        self.sub_odom = None
+        if self.thrusters.rudders:
+            self.sub_odom = self.create_subscription(Odometry, TOPIC_ODOM, self.on_odom,
+                                                     QOS_DATA)
         self.pub_achieved = self.create_publisher(WrenchStamped, TOPIC_ACHIEVED_WRENCH,
                                                   QOS_DATA)
         self.sub = self.create_subscription(WrenchStamped, TOPIC_COMMAND, self.on_command,
@@ -87,13 +110,25 @@ class AllocatorNode(Node):
         if not plausible_command(*tau):
             self.refused += 1
             tau = (0.0, 0.0)
-        out = self.allocator.allocate(*tau)
+        if self.pub_angles:
+            out = self.allocator.allocate(*tau, self.velocity)
+            for i, pub in self.pub_angles:
+                pub.publish(Float64(data=float(out.angles[i])))
+        else:
+            out = self.allocator.allocate(*tau)
         self.send(out.thrusts)
         achieved = WrenchStamped(header=msg.header)
         achieved.wrench.force.x, achieved.wrench.force.y = out.surge, out.sway
         achieved.wrench.torque.z = out.yaw
         self.pub_achieved.publish(achieved)
         self.commands += 1
+
+    def on_odom(self, msg: Odometry) -> None:
+        """Keep the ship's body-frame velocity: the rudders' inflow."""
+        twist = msg.twist.twist
+        velocity = (twist.linear.x, twist.linear.y, twist.angular.z)
+        if all(math.isfinite(x) for x in velocity):
+            self.velocity = velocity
 
     def send(self, thrusts) -> None:
         """Publish one setpoint per thruster for the thrusts [N]."""

@@ -321,6 +321,15 @@ class Plant:
             air = (speed * math.cos(d.wind.direction), speed * math.sin(d.wind.direction))
         return water, air
 
+    def water_velocity(self) -> tuple:
+        """Return the ship's (u, v, r) through the water now [m/s, m/s, rad/s] (base_link)."""
+        _, _, psi, u, v, r = self.state
+        water, _ = self.water_and_air()
+        if water is None:
+            return u, v, r
+        c, s = math.cos(psi), math.sin(psi)
+        return u - (c * water[0] + s * water[1]), v - (-s * water[0] + c * water[1]), r
+
     def step(self, tau_u: float, tau_r: float) -> tuple:
         """Apply (tau_u, tau_r) for one period; return the applied (tau_u, tau_r, saturated).
 
@@ -330,7 +339,8 @@ class Plant:
             raise ValueError(f'non-finite command tau_u={tau_u!r}, tau_r={tau_r!r}')
         tau_u, tau_r, saturated = self.actuate(tau_u, tau_r)
         if self.thrusters is not None:
-            tau_u, self.sway_force, tau_r, allocated = self.thrusters.step(tau_u, tau_r)
+            flow = self.water_velocity() if self.thrusters.steered else None
+            tau_u, self.sway_force, tau_r, allocated = self.thrusters.step(tau_u, tau_r, flow)
             saturated = saturated or allocated
         seg = self.env.segment() if self.env is not None else None
         args = (tau_u, tau_r, seg, self.sway_force)  # no thrusters: no sway force (0)

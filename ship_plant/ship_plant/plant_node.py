@@ -39,7 +39,13 @@ integrated period [t_k, t_k+1) is published, stamped t_k, on ``thrusters/setpoin
 ``thrusters/state`` (sensor_msgs/JointState, one entry per thruster in ``thrusters.names``
 order): the allocation's thrust [N] in ``effort`` and the input it asks for in ``velocity``
 (setpoint), and the thrust the propeller made [N] in ``effort`` and its input at t_k+1 in
-``velocity`` (state; the input in ``thrusters.input_unit``).
+``velocity`` (state; the input in ``thrusters.input_unit``). With azimuths or rudders
+(``thrusters.kinds``) each message has one more entry per azimuth and rudder after the
+thrusters', ``<name>/angle``, and every entry has a ``position``: an angle entry's is the
+angle [rad] (setpoint: the allocated one; state: the angle at t_k+1), its ``velocity`` the
+angle's mean rate over the period [rad/s] (state; 0 in the setpoint) and its ``effort`` the
+rudder's normal force F_N [N] (state; 0 for an azimuth and in the setpoint); a thruster
+entry's position is 0. Fixed thrusters only: the messages are as before, without positions.
 """
 
 import sys
@@ -169,7 +175,9 @@ class PlantNode(Node):
         self.env_samples = 0
         # The thrusters' setpoints and states, one message each per integrated period.
         self.pub_thrusters = []
-        self.thruster_names = cfg['thrusters'].name_list
+        names = cfg['thrusters'].name_list
+        self.angle_entries = cfg['thrusters'].steered  # azimuths and rudders: <name>/angle
+        self.thruster_names = names + [f'{names[i]}/angle' for i in self.angle_entries]
         if self.plant.thrusters is not None:
             self.pub_thrusters = [self.create_publisher(JointState, topic, QOS_DATA)
                                   for topic in (TOPIC_THRUSTER_SETPOINTS,
@@ -299,10 +307,19 @@ class PlantNode(Node):
         """Publish the thrusters' setpoints and states of the period stamped ns."""
         sim = self.plant.thrusters
         stamp = Time(sec=ns // 10 ** 9, nanosec=ns % 10 ** 9)
-        for pub, velocity, effort in ((self.pub_thrusters[0], sim.targets, sim.setpoints),
-                                      (self.pub_thrusters[1], sim.inputs, sim.thrusts)):
+        steered = self.angle_entries
+        zeros = [0.0] * len(sim.angles)
+        for pub, velocity, effort, angles, rates, forces in (
+                (self.pub_thrusters[0], sim.targets, sim.setpoints, sim.angle_setpoints, zeros,
+                 zeros),
+                (self.pub_thrusters[1], sim.inputs, sim.thrusts, sim.angles, sim.angle_rates,
+                 sim.normal_forces)):
             msg = JointState(name=self.thruster_names, velocity=[float(v) for v in velocity],
                              effort=[float(e) for e in effort])
+            if steered:  # the angles after the thrusters, and a position for every entry
+                msg.position = [0.0] * len(velocity) + [float(angles[i]) for i in steered]
+                msg.velocity = list(msg.velocity) + [float(rates[i]) for i in steered]
+                msg.effort = list(msg.effort) + [float(forces[i]) for i in steered]
             msg.header.stamp = stamp
             msg.header.frame_id = BODY_FRAME
             pub.publish(msg)

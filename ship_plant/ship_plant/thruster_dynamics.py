@@ -7,11 +7,20 @@ clipped to the range, zero inside the deadband), moves each propeller's input to
 (first-order lag, exact over the period for the held setpoint, then the rate limit), and
 returns the wrench the thrusters make over the period: each thrust at the period's mean
 input, B f.
+
+With azimuths or propellers with rudders (``Thrusters.kinds``) the allocation is
+:class:`ship_core.allocation.SteeredAllocator`, given the ship's velocity through the water
+at the period's start (the rudders' inflow), each propeller's thrust and each angle then.
+Each angle then turns towards its allocated one at its slew rate (clipped to its range), and
+the wrench over the period is made at the period's mean angles and inputs: an azimuth's
+thrust along its direction, a rudder's force at the inflow of that velocity and its
+propeller's thrust (``ship_core.rudder``).
 """
 
 import math
 
-from ship_core.allocation import AllocationConfig, Allocator
+from ship_core import rudder
+from ship_core.allocation import AllocationConfig, Allocator, SteeredAllocator
 from ship_core.thrusters import Thrusters
 
 
@@ -20,7 +29,9 @@ class SimulatedThrusters:
 
     def __init__(self, thrusters: Thrusters, allocation: AllocationConfig, period: float):
         self.thrusters = thrusters
-        self.allocator = Allocator(thrusters, allocation)
+        self.steered = not thrusters.all_fixed  # azimuths or rudders: SteeredAllocator
+        kind = SteeredAllocator if self.steered else Allocator
+        self.allocator = kind(thrusters, allocation)
         self.columns = thrusters.columns()
         self.period = period
         n = thrusters.count
@@ -30,14 +41,36 @@ class SimulatedThrusters:
         self.setpoints = [0.0] * n  # the thrusts [N] the allocation asked for last
         self.targets = [0.0] * n  # the inputs those thrusts need (the inverse curve)
         self.thrusts = [0.0] * n  # the thrusts [N] they made over the last period
+        # The angles (azimuth: direction of the thrust, rudder: rudder angle) now and asked for,
+        # their mean rate over the last period, and each rudder's normal force F_N [N] then.
+        self.angles = list(self.allocator.rest) if self.steered else []
+        self.angle_setpoints = list(self.angles)
+        self.angle_rates = [0.0] * len(self.angles)
+        self.normal_forces = [0.0] * len(self.angles)
 
-    def step(self, tau_u: float, tau_r: float) -> tuple:
-        """Return (surge, sway, yaw, saturated): what the thrusters make over one period."""
+    def step(self, tau_u: float, tau_r: float, velocity=None) -> tuple:
+        """Return (surge, sway, yaw, saturated): what the thrusters make over one period.
+
+        velocity: the ship's (u, v, r) through the water at the period's start (used by
+        azimuths and rudders only).
+        """
+        if self.steered:
+            return self._step_steered(tau_u, tau_r, velocity)
         t = self.thrusters
         allocation = self.allocator.allocate(tau_u, tau_r)
         self.setpoints = list(allocation.thrusts)
-        surge = sway = yaw = 0.0
         self.targets = [t.input_for(i, thrust) for i, thrust in enumerate(self.setpoints)]
+        self._move_propellers()
+        surge = sway = yaw = 0.0
+        for (cu, cv, cr), made in zip(self.columns, self.thrusts):
+            surge += cu * made
+            sway += cv * made
+            yaw += cr * made
+        return surge, sway, yaw, allocation.saturated
+
+    def _move_propellers(self) -> None:
+        """Move each propeller towards its target input; set the thrusts made over the period."""
+        t = self.thrusters
         for i, target in enumerate(self.targets):
             n0 = self.inputs[i]
             n1 = target + (n0 - target) * self.decay[i]
@@ -45,10 +78,30 @@ class SimulatedThrusters:
                 step = t.rate_max[i] * self.period
                 n1 = min(max(n1, n0 - step), n0 + step)
             self.inputs[i] = n1
-            made = t.thrust(i, 0.5 * (n0 + n1))
-            self.thrusts[i] = made
-            cu, cv, cr = self.columns[i]
-            surge += cu * made
-            sway += cv * made
-            yaw += cr * made
+            self.thrusts[i] = t.thrust(i, 0.5 * (n0 + n1))
+
+    def _step_steered(self, tau_u: float, tau_r: float, velocity) -> tuple:
+        """Step with azimuths or rudders (module docstring)."""
+        t = self.thrusters
+        velocity = velocity or (0.0, 0.0, 0.0)
+        allocation = self.allocator.allocate(tau_u, tau_r, velocity, self.thrusts,
+                                             self.angles)
+        self.setpoints = list(allocation.thrusts)
+        self.angle_setpoints = list(allocation.angles)
+        self.targets = [t.input_for(i, thrust) for i, thrust in enumerate(self.setpoints)]
+        self._move_propellers()
+        mean = list(self.angles)
+        for i in t.steered:
+            a0, goal = self.angles[i], allocation.angles[i]
+            a1 = min(max(goal, t.angle_min[i]), t.angle_max[i])
+            if t.slew_rate[i] > 0.0:
+                step = t.slew_rate[i] * self.period
+                a1 = min(max(a1, a0 - step), a0 + step)
+            self.angles[i] = a1
+            self.angle_rates[i] = (a1 - a0) / self.period
+            mean[i] = 0.5 * (a0 + a1)
+        flows = {i: rudder.inflow(t, i, *velocity, self.thrusts[i]) for i in t.rudders}
+        for i, flow in flows.items():
+            self.normal_forces[i] = rudder.normal_force(t, i, flow, mean[i])
+        surge, sway, yaw = self.allocator.wrench(self.thrusts, mean, velocity, flows)
         return surge, sway, yaw, allocation.saturated
