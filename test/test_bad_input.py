@@ -75,6 +75,17 @@ SCENARIOS = [
     ('routeinit', b'base: paper\npath: {kind: waypoints, points: [[0, 0], [100, 0]]}\n'
      b'reference_initial: {equilibrium: false}\n',
      'reference_initial: sqrt(u_r^2 + v_r^2) = 0.301496 m/s must equal the path speed'),
+    # Azimuths and rudders (thrusters.kinds).
+    ('thrusterkind', b'base: paper\nthrusters: {names: a, kinds: sail, x: [0], y: [0], '
+     b'angle: [0], k_ahead: [1], k_astern: [1], n_max: [1], n_min: [-1], deadband: [0], '
+     b'time_constant: [0], rate_max: [0]}\n',
+     'thrusters.kinds: give one of fixed, azimuth, rudder per thruster (1: a), separated by '
+     "commas, got 'sail'"),
+    ('rudderfields', b'base: paper\nthrusters: {names: a, kinds: rudder, x: [0], y: [0], '
+     b'angle: [0], k_ahead: [1], k_astern: [1], n_max: [1], n_min: [-1], deadband: [0], '
+     b'time_constant: [0], rate_max: [0]}\n',
+     'thrusters.angle_min: give one value per thruster (1: a; 0 where it does not apply), '
+     'got 0'),
 ]
 
 
