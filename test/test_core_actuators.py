@@ -280,3 +280,24 @@ def test_the_kvlcc2_allocator_params_file_is_the_vessel_files_and_the_nodes_own_
     assert keys(kv) == keys(otter)
     assert from_dict(Thrusters, kv['thrusters']) == kvlcc2()
     assert from_dict(Thrusters, otter['thrusters']) == load_vessel('otter').thrusters
+
+
+def test_the_offline_engine_sails_a_boat_with_azimuths_from_an_edited_vessel():
+    """The Otter's propellers on azimuths 0.8 m aft (+-pi, 1 rad/s), given in the scenario.
+
+    The robust law on a line, started 0.5 m off: measured 0.0027 m calm and 0.0054 m in a
+    0.1 m/s cross current, largest after 100 s.
+    """
+    thrusters = to_dict(load_vessel('otter').thrusters)
+    thrusters.update(kinds='azimuth,azimuth', x=[-0.8, -0.8], angle_min=[-math.pi] * 2,
+                     angle_max=[math.pi] * 2, slew_rate=[1.0, 1.0])
+    for current, bound in ((0.0, 0.004), (0.1, 0.007)):
+        data = {'name': 'otter_azimuths', 'vessel': 'otter', 'duration': 200.0,
+                'thrusters': thrusters, 'path': {'kind': 'line', 'speed': 1.5},
+                'reference_initial': {'equilibrium': True},
+                'disturbance': {'current': {'speed': current, 'direction': math.pi / 2}},
+                'initial_state': {'y': 0.5, 'u': 1.5}, 'controller': {'law': 'robust'}}
+        scenario = scenario_from_dict(data)
+        assert scenario.to_dict()['thrusters']['kinds'] == 'azimuth,azimuth'
+        traj = simulate(scenario)
+        assert traj.position_error[5000:].max() < bound
