@@ -85,6 +85,12 @@ def test_the_rudder_angle_inverts_the_lift_curve_and_clips_to_its_range():
                  - rudder.forces(t, 0, flow, delta - h, 0.0)[2]) / (2 * h)
         assert slope == pytest.approx(
             flow.gain * math.cos(2 * delta - math.atan2(flow.v, flow.u)), rel=1e-6)
+    # going astern (the water from behind the rudder): the other branch of the inverse
+    astern = rudder.inflow(t, 0, -0.5, 0.01, 0.0, 0.0)
+    for moment in (-10.0, 0.0, 8.0):  # it makes at most about 18 N m
+        delta = rudder.angle_for(t, 0, astern, moment)
+        assert abs(delta) < 0.5  # not the branch near 90 deg
+        assert rudder.forces(t, 0, astern, delta, 0.0)[2] == pytest.approx(moment, abs=1e-9)
     assert rudder.angle_for(t, 0, flow, 1e4) == t.angle_max[0]
     assert rudder.angle_for(t, 0, flow, -1e4) == t.angle_min[0]
     # without inflow no angle makes a moment: the rudder stays where it is

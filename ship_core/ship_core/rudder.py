@@ -32,8 +32,9 @@ surge force is (1 - t_P) T (MMG's X_P).
 :func:`angle_for` inverts the yaw moment for the rudder angle at a given inflow: with
 c = -(x_R + a_H x_H) rho/2 A_R U_R^2 f_alpha and b = atan2(v_R, u_R),
 N = c sin(delta - b) cos(delta) = c/2 (sin(2 delta - b) - sin b), so
-delta = (asin(2 N / c + sin b) + b) / 2 (the asin's argument clipped to [-1, 1]), clipped to
-the rudder's range. The standard library only (the foundation's rule).
+delta = (asin(2 N / c + sin b) + b) / 2 (the asin's argument clipped to [-1, 1]), or the
+other branch (pi - asin(...) + b) / 2 where that is the smaller angle modulo pi (water from
+astern), clipped to the rudder's range. The standard library only (the foundation's rule).
 """
 
 import math
@@ -97,6 +98,9 @@ def angle_for(t, i: int, flow: Inflow, moment: float, now: float = 0.0) -> float
     if flow.gain == 0.0:
         return min(max(now, lo), hi)
     b = math.atan2(flow.v, flow.u)
-    arg = 2.0 * moment / flow.gain + math.sin(b)
-    delta = 0.5 * (math.asin(min(max(arg, -1.0), 1.0)) + b)
+    s = math.asin(min(max(2.0 * moment / flow.gain + math.sin(b), -1.0), 1.0))
+    # the two branches of the asin, each modulo pi (delta + pi makes the same moment): the
+    # smaller angle (with water from astern, b near pi, it is the second)
+    delta = min((math.fmod(d + 2.5 * math.pi, math.pi) - 0.5 * math.pi
+                 for d in (0.5 * (s + b), 0.5 * (math.pi - s + b))), key=abs)
     return min(max(delta, lo), hi)
