@@ -6,7 +6,7 @@ import random
 import numpy as np
 import pytest
 from ship_core import rudder
-from ship_core.allocation import AllocationConfig, SteeredAllocator
+from ship_core.allocation import AllocationConfig, slewed, SteeredAllocator
 from ship_core.config import ConfigError, to_dict
 from ship_core.thrusters import Thrusters
 from ship_plant.plant import Plant, ShipState
@@ -139,6 +139,13 @@ def test_an_azimuth_reverses_rather_than_leave_its_range():
     out = alloc.allocate(-150.0, 0.0)
     assert all(abs(abs(a) - math.pi) < 1e-9 for a in out.angles) and not out.saturated
     assert out.thrusts == pytest.approx((75.0, 75.0)) and out.surge == pytest.approx(-150.0)
+    # while they still point ahead, they are sent the force's component along where they
+    # point (astern, at most 64 N), not 75 N ahead; slewed turns them at 0.5 rad/s
+    out = alloc.allocate(-150.0, 0.0, angles=[0.0, 0.0])
+    assert out.thrusts == pytest.approx((-64.0, -64.0)) and out.surge == pytest.approx(-128.0)
+    turned = slewed(alloc.thrusters, [0.0, 0.0], out.angles, 1.0)
+    assert [abs(a) for a in turned] == pytest.approx([0.5, 0.5])
+    assert [a * b > 0 for a, b in zip(turned, out.angles)] == [True, True]
 
 
 def test_the_simulated_azimuths_slew_within_their_limits_and_make_their_wrench():

@@ -237,7 +237,7 @@ def test_a_propeller_and_rudder_over_dds_the_plants_actuator_topics_and_the_allo
     +-35 deg. The allocator node (config/allocator_kvlcc2.yaml): thrusters/main/thrust and
     thrusters/main/pos as the core allocates them at the odometry's velocity.
     """
-    from ship_core.allocation import SteeredAllocator
+    from ship_core.allocation import slewed, SteeredAllocator
     from ship_sil.vessels import load_vessel
     msgs, _, odom = _vessel_line_over_dds('kvlcc2', 1.0, tmp_path)
     states = sorted(msgs['/ship/thrusters/state'], key=lambda x: x[0])
@@ -264,7 +264,11 @@ def test_a_propeller_and_rudder_over_dds_the_plants_actuator_topics_and_the_allo
     assert len(got['achieved']) == len(commands), log
     vessel = load_vessel('kvlcc2')
     core = SteeredAllocator(vessel.thrusters, vessel.allocation)
-    want = [core.allocate(*tau, velocity) for tau in commands]
+    want, angles, goals = [], [0.0], [0.0]
+    for tau in commands:  # stamped 1 s apart: the rudder turned towards the last angle sent
+        angles = slewed(vessel.thrusters, angles, goals, 1.0 if want else 0.0)
+        want.append(core.allocate(*tau, velocity, angles=angles))
+        goals = want[-1].angles
     assert got['main'][:-1] == pytest.approx([w.thrusts[0] for w in want], abs=1e-12)
     assert got['main'][-1] == 0.0 and code == 130, log  # zero thrust on the way out
     assert got['main/pos'] == pytest.approx([w.angles[0] for w in want], abs=1e-12)

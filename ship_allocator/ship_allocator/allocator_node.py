@@ -19,8 +19,11 @@ from +x towards +y, the rudder angle > 0 turning the ship to port), published be
 thrust. A rudder's force needs the water over it: the node then subscribes ``odom``
 (nav_msgs/Odometry) and takes its body-frame twist (u, v, r) as the ship's velocity through
 the water (no current known on the boat), and its propeller's last allocated thrust as the
-thrust of the race; before the first odometry the ship is taken at rest. On the way out the
-angles stay where they are.
+thrust of the race; before the first odometry the ship is taken at rest. The angles the
+allocation starts from are the node's estimate of where the azimuths and rudders point: the
+last angles sent, turned at their slew rates over the time between the commands' stamps
+(ship_core.allocation.slewed, the plant's own model), so that an azimuth still turning is
+sent the thrust along where it points. On the way out the angles stay where they are.
 
 The thrusters and the allocation are the vessel's (``thrusters.*``, ``allocation.*``; the
 params file ``config/allocator.yaml`` has the Otter USV's), the allocation the one the SIL's
@@ -37,7 +40,7 @@ from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from ship_core.allocation import (AllocationConfig, Allocator, OUTPUTS, setpoint_values,
-                                  SteeredAllocator)
+                                  slewed, SteeredAllocator)
 from ship_core.config import ConfigError, from_dict
 from ship_core.limits import plausible_command
 from ship_core.thrusters import Thrusters
@@ -82,6 +85,9 @@ class AllocatorNode(Node):
         self.pubs = [self.create_publisher(Float64, f'thrusters/{n}/{SUFFIX[self.output]}',
                                            QOS_DATA) for n in names]
         self.velocity = (0.0, 0.0, 0.0)  # the ship's (u, v, r), from odom (rudders only)
+        rest = self.allocator.rest if steered else []
+        self.angles, self.goals = list(rest), list(rest)  # where they point, where sent
+        self.stamp = None  # of the last command [s]
         self.sub_odom = None
         if self.thrusters.rudders:
             self.sub_odom = self.create_subscription(Odometry, TOPIC_ODOM, self.on_odom,
@@ -111,7 +117,12 @@ class AllocatorNode(Node):
             self.refused += 1
             tau = (0.0, 0.0)
         if self.pub_angles:
-            out = self.allocator.allocate(*tau, self.velocity)
+            stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+            dt = max(stamp - self.stamp, 0.0) if self.stamp is not None else 0.0
+            self.stamp = stamp
+            self.angles = slewed(self.thrusters, self.angles, self.goals, dt)
+            out = self.allocator.allocate(*tau, self.velocity, angles=self.angles)
+            self.goals = list(out.angles)
             for i, pub in self.pub_angles:
                 pub.publish(Float64(data=float(out.angles[i])))
         else:

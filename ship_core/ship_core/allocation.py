@@ -379,6 +379,24 @@ class SteeredAllocator:
         return clipped, fx * math.cos(clipped) + fy * math.sin(clipped), True
 
 
+def slewed(thrusters: Thrusters, now, goals, dt: float) -> list:
+    """Return the angles [rad] after dt [s] of turning from now towards goals.
+
+    Each azimuth's and rudder's angle moves straight towards its goal (clipped to its range)
+    at most ``slew_rate`` dt (no limit at 0); a fixed thruster's stays. The plant's angles
+    (ship_plant.thruster_dynamics) and the allocator node's estimate of them.
+    """
+    t = thrusters
+    out = list(now)
+    for i in t.steered:
+        a = min(max(goals[i], t.angle_min[i]), t.angle_max[i])
+        if t.slew_rate[i] > 0.0:
+            step = t.slew_rate[i] * dt
+            a = min(max(a, now[i] - step), now[i] + step)
+        out[i] = a
+    return out
+
+
 def _pseudo_inverse(rows: list) -> list:
     """Return the Moore-Penrose pseudo-inverse (n x k) of the k x n matrix rows (k <= 3).
 

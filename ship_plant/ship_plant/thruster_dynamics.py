@@ -20,7 +20,7 @@ propeller's thrust (``ship_core.rudder``).
 import math
 
 from ship_core import rudder
-from ship_core.allocation import AllocationConfig, Allocator, SteeredAllocator
+from ship_core.allocation import AllocationConfig, Allocator, slewed, SteeredAllocator
 from ship_core.thrusters import Thrusters
 
 
@@ -90,16 +90,10 @@ class SimulatedThrusters:
         self.angle_setpoints = list(allocation.angles)
         self.targets = [t.input_for(i, thrust) for i, thrust in enumerate(self.setpoints)]
         self._move_propellers()
-        mean = list(self.angles)
-        for i in t.steered:
-            a0, goal = self.angles[i], allocation.angles[i]
-            a1 = min(max(goal, t.angle_min[i]), t.angle_max[i])
-            if t.slew_rate[i] > 0.0:
-                step = t.slew_rate[i] * self.period
-                a1 = min(max(a1, a0 - step), a0 + step)
-            self.angles[i] = a1
-            self.angle_rates[i] = (a1 - a0) / self.period
-            mean[i] = 0.5 * (a0 + a1)
+        before, self.angles = self.angles, slewed(t, self.angles, allocation.angles,
+                                                  self.period)
+        self.angle_rates = [(a1 - a0) / self.period for a0, a1 in zip(before, self.angles)]
+        mean = [0.5 * (a0 + a1) for a0, a1 in zip(before, self.angles)]
         flows = {i: rudder.inflow(t, i, *velocity, self.thrusts[i]) for i in t.rudders}
         for i, flow in flows.items():
             self.normal_forces[i] = rudder.normal_force(t, i, flow, mean[i])
