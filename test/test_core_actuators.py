@@ -180,6 +180,17 @@ def test_the_kvlcc2_allocation_makes_surge_with_thrust_and_yaw_with_the_rudder()
         assert not out.saturated
         assert (out.surge, out.yaw) == pytest.approx(tau, abs=1e-9)
         assert t.angle_min[0] <= out.angles[0] <= t.angle_max[0]
+    # random inflows, thrusts and demands: what fits is made (measured: 421 of 500 fit, to
+    # 4.5e-13)
+    rng, made = random.Random(3), 0
+    for _ in range(500):
+        velocity = (rng.uniform(0.3, 1.3), rng.uniform(-0.05, 0.05), rng.uniform(-0.02, 0.02))
+        tau = (rng.uniform(0.0, 80.0), rng.uniform(-150.0, 150.0))
+        out = alloc.allocate(*tau, velocity, [rng.uniform(5.0, 100.0)])
+        if not out.saturated:
+            made += 1
+            assert (out.surge, out.yaw) == pytest.approx(tau, abs=1e-9)
+    assert made > 400
     # more yaw than the rudder makes at this inflow: the rudder at its stop, surge kept
     out = alloc.allocate(36.3, 1000.0, velocity, thrust)
     assert out.saturated and out.angles[0] == t.angle_max[0]
