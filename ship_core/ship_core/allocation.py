@@ -243,7 +243,7 @@ class SteeredAllocator:
         self.pinv = _pseudo_inverse([[c[j] for _, c in self.vars] for j in self.rows])
         self.rest = [t.angle[i] if kind != 'rudder' else 0.0
                      for i, kind in enumerate(self.kinds)]
-        self.last = [0.0] * t.count  # the thrusts allocated last (the inflow without others)
+        self.last = [0.0] * t.count  # the thrusts allocated last: the races' when none given
 
     def allocate(self, tau_u: float, tau_r: float, velocity=(0.0, 0.0, 0.0), thrusts=None,
                  angles=None) -> SteeredAllocation:
@@ -269,9 +269,8 @@ class SteeredAllocator:
                 saturated = saturated or delta in (t.angle_min[i], t.angle_max[i])
                 made = rudder.forces(t, i, flow, delta, 0.0)
                 offset = [a + b for a, b in zip(offset, made)]
-        wrench = self._fitted(tau_u, tau_r, offset)
-        saturated = saturated or wrench[1]
-        f = wrench[0]
+        f, scaled = self._fitted(tau_u, tau_r, offset)
+        saturated = saturated or scaled
         out = [0.0] * t.count
         k = 0
         for i, kind in enumerate(self.kinds):
