@@ -27,7 +27,7 @@ Besides fixed thrusters, ``kinds`` (one per thruster; empty: all fixed) names tw
   ``straightening`` and ``water_density``).
 
 The fields of the new kinds are empty for a vessel of fixed thrusters only, and are then
-left out of :meth:`to_dict` (a resolved scenario of such a vessel reads as it always has).
+left out of :meth:`to_dict` (a resolved scenario of such a vessel has no key of them).
 """
 
 from dataclasses import dataclass

@@ -45,7 +45,7 @@ thrusters', ``<name>/angle``, and every entry has a ``position``: an angle entry
 angle [rad] (setpoint: the allocated one; state: the angle at t_k+1), its ``velocity`` the
 angle's mean rate over the period [rad/s] (state; 0 in the setpoint) and its ``effort`` the
 rudder's normal force F_N [N] (state; 0 for an azimuth and in the setpoint); a thruster
-entry's position is 0. Fixed thrusters only: the messages are as before, without positions.
+entry's position is 0. Fixed thrusters only: no angle entries and no positions.
 """
 
 import sys
