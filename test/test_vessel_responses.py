@@ -12,7 +12,7 @@ from ship_sil.analysis import vessel_responses as vr
 from ship_sil.vessels import load_vessel
 
 
-@pytest.mark.parametrize('name', ['paper', 'cybership2', 'otter'])
+@pytest.mark.parametrize('name', ['paper', 'cybership2', 'otter', 'kvlcc2'])
 def test_speed_steps_settle_at_the_speeds_their_forces_hold(name):
     """Each step's force holds its speed (clipped by the limit): the end of each hold."""
     v = load_vessel(name)
@@ -26,15 +26,15 @@ def test_speed_steps_settle_at_the_speeds_their_forces_hold(name):
         assert steps['applied'][(i + 1) * n, 0] == pytest.approx(force, rel=1e-6)
 
 
-@pytest.mark.parametrize('name', ['paper', 'otter'])
+@pytest.mark.parametrize('name', ['paper', 'otter', 'kvlcc2'])
 def test_a_turning_circle_ends_in_the_hulls_steady_turn(name):
     """The last 30 s of a turn are the steady state of the hull under its force and moment."""
     v = load_vessel(name)
     for moment in vr.turn_moments(v):
         run = vr.turning(v, moment)
         st = vr.steady_turn(run)
-        made_u, made_r = run['applied'][-1]  # through the thrusters: what they make
-        u, vv, r = fsolve(lambda x: hull_accelerations(v.hull, *x, made_u, made_r),
+        made_u, made_r, made_v = run['applied'][-1]  # through the thrusters: what they make
+        u, vv, r = fsolve(lambda x: hull_accelerations(v.hull, *x, made_u, made_r, made_v),
                           run['state'][-1, 3:])
         assert st['yaw_rate'] == pytest.approx(r, rel=1e-3)
         assert st['speed'] == pytest.approx(np.hypot(u, vv), rel=1e-3)

@@ -96,7 +96,7 @@
         velocity_filter: 5.0
         # bound of the yaw acceleration the law asks for (0: 0.9 x the yaw moment limit over m33, or 30 rad/s^2 without a limit) [rad/s^2]; >= 0
         yaw_accel_max: 0.0
-        # bound of the yaw rate the law asks for (0: the yaw moment limit over d33, or 3 rad/s without a limit) [rad/s]; >= 0
+        # bound of the yaw rate the law asks for, used as given (0: the yaw moment limit over d33 and over the steady-turn damping N(u), or 3 rad/s without a limit) [rad/s]; >= 0
         yaw_rate_max: 0.0
     gains:
       # yaw-rate error gain c [1/s]; > 0
@@ -140,6 +140,10 @@
     thrusters:
       # direction of each thrust, from +x towards +y [rad]
       angle: []
+      # azimuth: largest direction of the thrust; rudder: largest rudder angle (0 for fixed; empty: no azimuth nor rudder) [rad]
+      angle_max: []
+      # azimuth: smallest direction of the thrust; rudder: smallest rudder angle (0 for fixed; empty: no azimuth nor rudder) [rad]
+      angle_min: []
       # an input below this magnitude makes no thrust [input]
       deadband: []
       # unit of the input n (a propeller speed, or 1 for a normalised command); one of rad/s, rpm, 1
@@ -148,16 +152,48 @@
       k_ahead: []
       # thrust coefficient astern, T = k n|n| for n < 0 [N per input^2]
       k_astern: []
+      # comma-separated kind of each thruster: fixed, azimuth (its direction is steered) or rudder (a propeller with a rudder behind it); empty: all fixed
+      kinds: ''
       # largest input (ahead) [input]
       n_max: []
       # smallest input (astern, <= 0) [input]
       n_min: []
       # comma-separated names of the thrusters (empty: none, the wrench acts as commanded)
       names: ''
+      # rudder: diameter D_P of the propeller ahead of it [m]
+      propeller_diameter: []
+      # rudder: kappa, how far the propeller race has sped up at the rudder (0: not at all, 1: fully) [1]
+      race_factor: []
       # fastest change of the input (0: no limit) [input/s]
       rate_max: []
+      # rudder: its lateral area A_R (0 for the other kinds) [m^2]
+      rudder_area: []
+      # rudder: steering resistance deduction t_R, X_R = -(1 - t_R) F_N sin(delta) [1]
+      rudder_drag_deduction: []
+      # rudder: a_H, the lateral force the rudder induces on the hull over its own [1]
+      rudder_hull_factor: []
+      # rudder: x_H, where that induced hull force acts [m]
+      rudder_hull_x: []
+      # rudder: l_R, the effective x of the rudder in the lateral inflow [m]
+      rudder_inflow_lever: []
+      # rudder: slope f_alpha of its normal force coefficient, F_N = rho/2 A_R U_R^2 f_alpha sin(alpha_R) [1/rad]
+      rudder_lift_slope: []
+      # rudder: its span H_R (the propeller covers D / H_R of it) [m]
+      rudder_span: []
+      # rudder: epsilon = (1 - w_R) / (1 - w_P), the wake at the rudder over the wake at the propeller [1]
+      rudder_wake_ratio: []
+      # azimuth and rudder: fastest turn of the angle (0: no limit) [rad/s]
+      slew_rate: []
+      # rudder: flow straightening gamma_R of the lateral inflow, v_R = -gamma_R (v + l_R r) [1]
+      straightening: []
+      # rudder: thrust deduction t_P of the propeller, surge force (1 - t_P) T [1]
+      thrust_deduction: []
       # first-order lag of the propeller (0: none) [s]
       time_constant: []
+      # rudder: wake fraction w_P at the propeller, u_P = (1 - w_P) u [1]
+      wake_fraction: []
+      # rudder: density of the water [kg/m^3]; > 0
+      water_density: 1025.0
       # position of each thruster ahead of the origin [m]
       x: []
       # position of each thruster to port of the origin [m]

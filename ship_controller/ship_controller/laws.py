@@ -36,11 +36,13 @@ def make_law(choice: LawChoice, model: ShipParams, gains: Gains, limits: Actuato
     """Return the controller core of choice: its compute() and safe_compute() answer samples.
 
     gains are the paper law's; period [s] is the control period (the robust law's estimator
-    steps with it). With thrusters, the robust law's estimator and anti-windup take the
-    wrench their allocation achieves (ship_core.allocation, the allocator's on the boat and
-    the plant's in the SIL), not the command.
+    steps with it). With fixed thrusters, the robust law's estimator and anti-windup take
+    the wrench their allocation achieves (ship_core.allocation, the allocator's on the boat
+    and the plant's in the SIL), not the command. With azimuths or rudders, whose wrench
+    depends on their angles now and on the inflow, they take the command after the limits.
     """
     if choice.law == 'robust':
-        allocator = Allocator(thrusters, allocation) if thrusters.count else None
+        fixed = thrusters.count and thrusters.all_fixed
+        allocator = Allocator(thrusters, allocation) if fixed else None
         return RobustController(model, choice.robust, limits, dt=period, allocator=allocator)
     return BacksteppingController(model, gains, limits)

@@ -311,9 +311,9 @@ class RobustGains:
                             'course; above pi/2 a current faster than the path is stemmed bow '
                             'first, at or below pi/2 the ship never turns round and goes '
                             'astern instead', 'rad', gt=0.0, le=math.pi)
-    yaw_rate_max: float = param(0.0, 'bound of the yaw rate the law asks for (0: the yaw '
-                                'moment limit over d33, or 3 rad/s without a limit)', 'rad/s',
-                                ge=0.0)
+    yaw_rate_max: float = param(0.0, 'bound of the yaw rate the law asks for, used as given '
+                                '(0: the yaw moment limit over d33 and over the steady-turn '
+                                'damping N(u), or 3 rad/s without a limit)', 'rad/s', ge=0.0)
     yaw_accel_max: float = param(0.0, 'bound of the yaw acceleration the law asks for (0: '
                                  '0.9 x the yaw moment limit over m33, or 30 rad/s^2 without '
                                  'a limit)', 'rad/s^2', ge=0.0)
@@ -393,12 +393,15 @@ def yaw_bounds(p: ShipParams, g: RobustGains, limits: ActuatorLimits,
 
     r_bar = tau_r_max / d33 (the steady yaw rate the whole moment holds), a_bar =
     0.9 tau_r_max / m33; without a limit UNLIMITED_YAW_RATE and UNLIMITED_YAW_ACCEL. At a
-    surge speed through the water the rate bound is at most tau_r_max / |N(speed)|
-    (:func:`turn_damping`): the turn the yaw moment can still hold, and stop, at that speed.
+    surge speed through the water the derived rate bound is at most tau_r_max / |N(speed)|
+    (:func:`turn_damping`): the turn the yaw moment can still hold, and stop, at that speed,
+    by the diagonal model. A ``yaw_rate_max`` given is used as it is: a vessel whose turns
+    the diagonal model gets wrong (the KVLCC2: N(u) says 0.015 rad/s, its hull turns at
+    0.044 rad/s under the whole moment) gives the rate of its own turning test.
     """
     rate = g.yaw_rate_max or min(UNLIMITED_YAW_RATE, limits.tau_r_max / p.d33)
     accel = g.yaw_accel_max or min(UNLIMITED_YAW_ACCEL, 0.9 * limits.tau_r_max / p.m33)
-    if speed and math.isfinite(limits.tau_r_max):
+    if speed and math.isfinite(limits.tau_r_max) and not g.yaw_rate_max:
         rate = min(rate, limits.tau_r_max / max(abs(turn_damping(p, speed)), 1e-9))
     return YawBounds(rate, accel)
 

@@ -54,13 +54,16 @@ def _plant(vessel, u0: float) -> Plant:
 
 
 def _sail(plant: Plant, commands) -> dict:
-    """Step the plant through [(tau_u, tau_r)]; return t, state and applied wrench arrays."""
-    t, state, applied = [plant.t], [plant.state], [(0.0, 0.0)]
+    """Step the plant through [(tau_u, tau_r)]; return t, state and applied wrench arrays.
+
+    applied: (surge force, yaw moment, sway force) the actuators made over each period.
+    """
+    t, state, applied = [plant.t], [plant.state], [(0.0, 0.0, 0.0)]
     for tau_u, tau_r in commands:
         made = plant.step(tau_u, tau_r)
         t.append(plant.t)
         state.append(plant.state)
-        applied.append(made[:2])
+        applied.append((made[0], made[1], plant.sway_force))
     return {'t': np.array(t), 'state': np.array(state), 'applied': np.array(applied)}
 
 
