@@ -93,7 +93,7 @@ def run_sil(args: list) -> dict:
     res['topics'] = {t: {'recorded': int(r), 'published': int(p), 'expected': int(e)}
                      for t, r, p, e in re.findall(
                          r'^\s+(\S+)\s+(\d+) messages recorded, (\d+) published '
-                         r'\(expected (\d+)\)', out, re.M)}
+                         r'\(of (\d+) samples', out, re.M)}
     res['timing'] = {w: {'p50_us': float(a), 'p99_us': float(b), 'max_us': float(c)}
                      for w, a, b, c in re.findall(
                          r'timing (\S+): p50 (\d+) us, p99 (\d+) us, max (\d+) us', out)}

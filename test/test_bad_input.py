@@ -266,6 +266,25 @@ def test_every_script_prints_help_and_starts_nothing(name):
     assert 'usage' in proc.stdout.lower() and 'Traceback' not in proc.stderr, proc.stdout
 
 
+def test_run_sil_help_lists_every_built_in_scenario_and_placeholder():
+    from ship_sil.run.commands import PLACEHOLDERS
+    from ship_sil.scenario import BUILTIN
+    text = ' '.join(script('run_sil.py', '--help', timeout=60).stdout.split())
+    assert f'built-in scenario ({", ".join(BUILTIN)})' in text and 'paper_short' in text
+    for name, (kind, _) in PLACEHOLDERS.items():
+        assert f'{{{name}}} ({kind}:' in text, name
+
+
+def test_an_offline_campaign_naming_a_foreign_controller_is_refused_up_front(tmp_path):
+    spec = tmp_path / 'spec.yaml'
+    spec.write_text('name: foreign\nscenario: {base: paper, duration: 10}\nsteady_after: 5\n'
+                    "grid:\n  controller: [paper, '{python} -m los_autopilot.node']\n")
+    proc = script('campaign.py', spec, '--engine', 'offline', '--out', tmp_path / 'out')
+    refused(proc, "--engine offline: runs the project's laws only, and the spec names a "
+                  "controller of another project ('{python} -m los_autopilot.node')")
+    assert not (tmp_path / 'out').exists()
+
+
 def test_node_entry_points_print_help_and_refuse_stray_arguments():
     for module, needle in (('ship_vessel_driver.nmea_driver_node', 'nmea_port (default 10110)'),
                            ('ship_sil.bags.recorder', "output (default ''): bag directory"),

@@ -198,8 +198,10 @@ def test_a_campaign_compares_controllers(tmp_path):
     proc = subprocess.run([sys.executable, 'scripts/campaign.py', str(spec), '--out',
                            tmp_path / 'offline', '--engine', 'offline'], cwd=ROOT,
                           capture_output=True, text=True, timeout=600)
-    assert 'the offline engine runs the project' in (
-        tmp_path / 'offline' / 'runs' / '0001' / 'result.json').read_text()
+    # The offline engine runs the project's laws only: the spec is refused before any run.
+    assert proc.returncode == 2 and proc.stderr.count('\n') == 1, proc.stderr
+    assert "--engine offline: runs the project's laws only" in proc.stderr
+    assert not (tmp_path / 'offline').exists()
 
 
 @pytest.mark.parametrize('args, message', [

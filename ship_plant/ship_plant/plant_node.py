@@ -16,6 +16,8 @@ Modes (parameter ``mode``):
   as fast as the machine allows. A command with any other stamp, or one that comes before
   sample 0 (in either mode), is counted (``stale``) and ignored.
 * ``realtime``: a wall-clock timer paces the steps; each step applies the latest command.
+  A command stamped no later than the one before it (a second answer, or an old sample's)
+  is counted ``stale`` and ignored.
   A command that has not arrived by the end of its step is counted as late; when the newest
   command is older than ``command_timeout``, the plant applies zero thrust (safe state).
 
@@ -85,7 +87,7 @@ from ship_ros_common.usage import own_arguments
 
 #: The counts of plant/status, in this order: commands received; applied (integrated: one per
 #: step, lockstep); rejected (not finite or beyond MAX_EFFORT: zero thrust applied instead);
-#: stale (lockstep: stamped for another step, e.g. a second answer: ignored); late (realtime:
+#: stale (stamped for another step, e.g. a second answer: ignored); late (realtime:
 #: no command for the step when it ended); timeouts (realtime: the newest command older than
 #: command_timeout: zero thrust); dropped (odometry samples the sensor model lost).
 STATUS_KEYS = ('received', 'applied', 'rejected', 'stale', 'late', 'timeouts', 'dropped')
@@ -399,6 +401,9 @@ class PlantNode(Node):
                                       f'sample 0', throttle_duration_sec=1.0)
             return
         if self.mode == 'realtime':
+            if self.latest is not None and ns <= self.latest[0]:  # a second or an old answer
+                self.counts['stale'] += 1
+                return
             self.latest = (ns, *tau)
             return
         if ns != stamp_ns(self.plant.k, self.period_ns) or self.done:

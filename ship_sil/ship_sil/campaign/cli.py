@@ -71,6 +71,11 @@ def main(argv) -> int:
                             f'{args.timeout:g}')
         spec = load_spec(args.spec)
         runs = expand(spec, args.spec.resolve().parent)
+        foreign = sorted({r['controller'] for r in runs if r['controller'] != 'paper'})
+        if foreign and args.engine == 'offline':
+            raise SpecError(f"--engine offline: runs the project's laws only, and the spec "
+                            f'names a controller of another project ({foreign[0]!r}); use '
+                            f'--engine sil, or leave controller out of the grid')
         out = (args.out or ROOT / 'campaigns' / spec['name']).resolve()
         campaign = Campaign(spec, runs, out, args.engine)
         if args.dry_run:

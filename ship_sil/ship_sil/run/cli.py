@@ -39,12 +39,15 @@ class UsageError(Exception):
 
 def parse_args(argv):
     """Parse run_sil.py's arguments."""
+    from ship_sil.run.commands import placeholder_help
+    from ship_sil.scenario import BUILTIN
     p = argparse.ArgumentParser(
         prog='run_sil.py',
         description='Run the underactuated-ship SIL (plant, planner, controller nodes over '
                     'ROS 2) for a scenario and record every topic to an MCAP bag.')
     p.add_argument('--scenario', default='paper', metavar='NAME|FILE',
-                   help='built-in scenario (paper, paper_drag) or a YAML file (default: paper)')
+                   help=f'built-in scenario ({", ".join(BUILTIN)}) or a YAML file (default: '
+                        'paper)')
     p.add_argument('--duration', type=float, metavar='SECONDS',
                    help='simulated duration, overriding the scenario')
     p.add_argument('--out', type=Path, metavar='DIR',
@@ -56,14 +59,14 @@ def parse_args(argv):
                    help='sim: the simulated plant (default). external: no plant; run on the wall '
                         'clock against a vessel driver already publishing odometry in this ROS '
                         'domain. CMD: start this driver command line as the plant (wall clock); '
-                        'it may use {python}, {namespace}, {scenario} (resolved scenario YAML), '
-                        '{control_rate}. See docs/vessel_interface.md')
+                        'it may use the placeholders listed under --controller. See '
+                        'docs/vessel_interface.md')
     p.add_argument('--controller', default='paper', metavar='paper|CMD',
                    help="paper: the project's controller node, with the scenario's law "
                         '(default). CMD: start this command line as the controller, a node of '
                         'another project that keeps the contract of '
-                        'docs/controller_interface.md; it may use the placeholders of --plant '
-                        'and {duration}, {use_sim_time}')
+                        'docs/controller_interface.md; it may use the placeholders: '
+                        + placeholder_help().replace('%', '%%'))
     p.add_argument('--vessel-timeout', type=float, default=30.0, metavar='S',
                    help='external vessel: how long to wait for its odometry (default 30 s)')
     p.add_argument('--in-process', action='store_true',
@@ -376,7 +379,7 @@ def run(args) -> int:
     if missing:
         print(f'run_sil: the run lost data: {missing}', file=sys.stderr)
         return 1
-    broken = contract_faults(reports)
+    broken = contract_faults(reports, extra_commands(final.get('final'), reports, mode))
     if broken:
         print(f'run_sil: the controller broke the contract (docs/controller_interface.md): '
               f'{broken}', file=sys.stderr)
@@ -384,18 +387,40 @@ def run(args) -> int:
     return 0
 
 
-def contract_faults(reports) -> str:
+def extra_commands(counts, reports, mode: str) -> int:
+    """Return how many recorded commands the simulated plant never took (0 without a bag).
+
+    The plant counts each command it receives from sample 0 until its last sample; what the
+    recorder has beyond that was sent before sample 0 or after the last sample was answered
+    (a controller that answers again, or on a timer of its own, after the end).
+    """
+    from ship_ros_common.topics import TOPIC_COMMAND
+    if mode == 'external' or not counts:
+        return 0
+    topic = next((t for t in counts if t.endswith('/' + TOPIC_COMMAND)), None)
+    received = reports.get('received', {}).get(topic)
+    if topic is None or received is None:
+        return 0
+    return max(0, counts[topic] - received)
+
+
+def contract_faults(reports, extra: int = 0) -> str:
     """Return the commands the simulated plant rejected or ignored ('' for none): exit 3.
 
     A command that is not finite or beyond MAX_EFFORT (rejected: zero thrust applied) or is
     stamped for another step or sent before sample 0 (stale: ignored) breaks the controller
-    contract. Late commands and timeouts of a realtime run are reported, not counted here: a
-    loaded machine makes them too.
+    contract, and so do commands recorded that the plant never took (extra:
+    :func:`extra_commands`). Late commands and timeouts of a realtime run are reported, not
+    counted here: a loaded machine makes them too.
     """
     from ship_plant.plant_node import FAULT_MEANING
     faults = reports.get('faults', {})
-    return '; '.join(f'{faults[k]} commands {k}: {FAULT_MEANING[k]}'
-                     for k in ('rejected', 'stale') if faults.get(k))
+    said = [f'{faults[k]} commands {k}: {FAULT_MEANING[k]}'
+            for k in ('rejected', 'stale') if faults.get(k)]
+    if extra:
+        said.append(f'{extra} commands recorded that the plant never took (stale: sent before '
+                    f'sample 0 or after the last sample was answered; answer each sample once)')
+    return '; '.join(said)
 
 
 def check_liveness(sil, mode: str, t: float, unchanged: float, now: float) -> None:
@@ -484,6 +509,18 @@ def finish_bag(bag: Path, sil, code: int) -> None:
         shutil.rmtree(bag, ignore_errors=True)
 
 
+def foreign_publisher(topic: str, mode: str) -> str:
+    """Return who, of the nodes of other projects, publishes a topic the SIL did not count.
+
+    The controller publishes cmd_wrench and controller/*; against a vessel (mode external:
+    --plant CMD or external) every other topic is the vessel driver's.
+    """
+    from ship_ros_common.topics import TOPIC_COMMAND
+    if topic.endswith('/' + TOPIC_COMMAND) or '/controller/' in topic or mode != 'external':
+        return 'the controller'
+    return 'the vessel driver'
+
+
 def summary(scenario, bag, counts, phases, reports, mode='lockstep') -> None:
     """Print the run's outcome from its bag and the nodes' reports."""
     steps = scenario.steps
@@ -520,18 +557,22 @@ def summary(scenario, bag, counts, phases, reports, mode='lockstep') -> None:
     per_step = tuple('/' + t for t in (TOPIC_ODOM, TOPIC_COMMAND, TOPIC_REFERENCE,
                                        TOPIC_DIAGNOSTICS, TOPIC_ESTIMATE, TOPIC_TRUTH,
                                        TOPIC_THRUSTER_SETPOINTS, TOPIC_THRUSTER_STATES))
+    dropped = reports.get('dropped', 0)
     for topic, n in sorted((counts or {}).items()):
-        expected = f' (expected {steps})' if mode != 'external' and (
+        expected = f' (of {steps} samples)' if mode != 'external' and (
             topic.endswith(per_step) or topic == TOPIC_CLOCK) else ''
+        if expected and dropped and topic.endswith('/' + TOPIC_ODOM):
+            expected = f' (of {steps} samples: {dropped} dropped by the odometry model)'
         if topic.endswith(own):
             said, expected = 'made by the recorder (visual topic)', ''
         elif topic in published:
             said = f'{published[topic]} published'
         elif topic in received:  # from a controller of another project
             said = f'{received[topic]} received by the plant from sample 0 on'
-        else:  # a controller of another project's own topic: nobody counted what it sent
+        else:  # a node of another project's topic: nobody counted what it sent
             said, expected = ("not published by this run's nodes" if not n else
-                              'published by the controller, not counted by the SIL'), ''
+                              f'published by {foreign_publisher(topic, mode)}, not counted by '
+                              f'the SIL'), ''
         print(f'  {topic:<32} {n:7d} messages recorded, {said}{expected}')
     s = tracking_summary(bag)
     print(f'  position error < 0.1 m from t = {s["position_settling_s"]:.2f} s, heading '

@@ -11,18 +11,25 @@ import shlex
 import shutil
 import sys
 
-#: The placeholders of a command, and what each becomes.
+#: The placeholders of a command: (what kind of text it becomes, what it is).
 PLACEHOLDERS = {
-    'python': 'the Python interpreter of the run',
-    'namespace': 'the ROS namespace of the run (/ship)',
-    'scenario': 'a YAML file with the resolved scenario',
-    'control_rate': 'the control rate [Hz]',
-    'duration': 'the duration of the run [s]',
-    'use_sim_time': 'true when the run has a simulated plant (it owns /clock), else false',
-    'datum_lat': "latitude of the odom frame's origin [deg]: a route's datum_lat, else the "
-                 'default datum (ship_core.geodesy)',
-    'datum_lon': "longitude of the odom frame's origin [deg], likewise",
+    'python': ('a path', 'the Python interpreter of the run'),
+    'namespace': ('a word', 'the ROS namespace of the run, e.g. /ship'),
+    'scenario': ('a path', 'of a YAML file holding the resolved scenario'),
+    'control_rate': ('a number', 'the control rate [Hz]'),
+    'duration': ('a number', 'the duration of the run [s]'),
+    'use_sim_time': ('a word', 'true when the run has a simulated plant (it owns /clock), '
+                     'else false'),
+    'datum_lat': ('a number', "latitude of the odom frame's origin [deg]: a route's "
+                  'datum_lat, else the default datum (ship_core.geodesy)'),
+    'datum_lon': ('a number', "longitude of the odom frame's origin [deg], likewise"),
 }
+
+
+def placeholder_help() -> str:
+    """Return the placeholders as help text: {name} (kind: what), one after the other."""
+    return '; '.join(f'{{{name}}} ({kind}: {what})'
+                     for name, (kind, what) in PLACEHOLDERS.items())
 
 
 def datum_of(scenario) -> tuple:

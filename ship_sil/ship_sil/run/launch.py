@@ -51,6 +51,8 @@ RECORDED_ENVIRONMENT = ((TOPIC_CURRENT, 'geometry_msgs/msg/TwistStamped'),
 #: Recorded when the plant has thrusters: their setpoints and states, one message per step.
 RECORDED_THRUSTERS = ((TOPIC_THRUSTER_SETPOINTS, 'sensor_msgs/msg/JointState'),
                       (TOPIC_THRUSTER_STATES, 'sensor_msgs/msg/JointState'))
+#: The plant's line that counts the odometry samples its sensor model dropped.
+DROPPED_LINE = 'odometry samples dropped by the sensor model: '
 #: Transient-local topics (published once per run).
 LATCHED = {TOPIC_REFERENCE_PATH}
 #: Recorded in external mode too: the NMEA driver's counters (an empty channel with other
@@ -327,12 +329,13 @@ class SilRun:
 
         {'warnings': [counter reports of late, rejected or stale data], 'published':
         {topic: count}, 'received': {topic: count} (the plant's commands), 'notes': [a vessel
-        driver's counts per measurement and per source], 'timing': {what:
+        driver's counts per measurement and per source], 'dropped': odometry samples the
+        plant's sensor model dropped, 'timing': {what:
         {n, p50_us, p99_us, max_us}}, 'faults': {count: n} (the plant's 'faults' line:
         ship_plant.plant_node FAULT_MEANING, what it refused of the commands)}
         """
         out = {'warnings': [], 'notes': [], 'published': {}, 'received': {}, 'faults': {},
-               'timing': {}}
+               'timing': {}, 'dropped': 0}
         for name in self.logs:
             path = self.log_dir / f'{name}.log'
             for line in path.read_text(errors='replace').splitlines():
@@ -351,6 +354,9 @@ class SilRun:
                         topic, _, n = item.partition('=')
                         if n.isdigit():  # '<what> <topic>=<count> ...' lines only
                             out[what][topic] = int(n)
+                elif ']: ' + DROPPED_LINE in line:
+                    n = line.split(DROPPED_LINE, 1)[1].strip()
+                    out['dropped'] = int(n) if n.isdigit() else 0
                 elif ']: timing ' in line:
                     what, _, data = line.split(']: timing ', 1)[1].partition(' ')
                     out['timing'][what] = json.loads(data)

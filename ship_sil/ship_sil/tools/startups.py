@@ -47,7 +47,7 @@ def one_run(i: int, order: str, delay: float, args, out: Path) -> dict:
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=300)
     counts = {m.group(1): int(m.group(2)) for m in re.finditer(
         r'^\s+/ship/(odom|cmd_wrench)\s+(\d+) messages recorded', proc.stdout, re.M)}
-    expected = re.search(r'/ship/odom .*\(expected (\d+)\)', proc.stdout)
+    expected = re.search(r'/ship/odom .*\(of (\d+) samples', proc.stdout)
     steps = int(expected.group(1)) if expected else None
     bring_up = re.search(r'bring-up ([0-9.]+) s', proc.stdout)
     clean = proc.returncode == args.expect and steps is not None and \
