@@ -5,7 +5,7 @@
 #   python scripts/run_sil.py --scenario scenarios/area_survey.yaml
 name: area_survey
 base: paper
-duration: 800.0
+duration: auto             # until the route is done (docs/missions.md)
 path:
   kind: survey
   frame: local

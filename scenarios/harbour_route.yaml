@@ -6,7 +6,7 @@
 #   python scripts/run_sil.py --scenario scenarios/harbour_route.yaml
 name: harbour_route
 base: paper
-duration: 730.0
+duration: auto             # until the ship has stopped at waypoint 5 (docs/missions.md)
 path:
   kind: waypoints
   frame: geodetic

@@ -54,27 +54,46 @@ SCENARIOS = [
      'path.points: a route needs at least two waypoints, got 1'),
     ('repeated', b'base: paper\npath: {kind: waypoints, points: [[0, 0], [0, 0], [9, 9]]}\n',
      'path.points: waypoint 1 and waypoint 2 are in the same place'),
-    ('sharpturn', b'base: paper\npath: {kind: waypoints, turn_radius: 20, points: [[0, 0], '
+    ('sharpturn', b'base: paper\npath: {kind: waypoints, turn_radius: 10, points: [[0, 0], '
      b'[100, 0], [100, 10], [0, 10]]}\n', 'path.points: leg 2 (waypoint 2 to 3) is 10 m long'),
     ('datum', b'base: paper\npath: {kind: waypoints, frame: geodetic, datum_lat: -95, '
      b'points: [[-22.9, -43.2], [-22.8, -43.2]]}\n', 'path.datum_lat: must be > -90 and < 90 deg'),
     ('latlon', b'base: paper\npath: {kind: waypoints, frame: geodetic, datum_lat: -22.9, '
      b'datum_lon: -43.2, points: [[-22.9, -43.2], [-43.2, -222.9]]}\n',
      'path.points[1]: [-43.2, -222.9] is not [lat, lon] in degrees'),
+    ('surveytolerance', b'base: paper\npath: {kind: survey, spacing: 50, turn_radius: 12, area: '
+     b'[[0, 0], [200, 0], [200, 100], [0, 100]]}\n', 'path.area: the fly-by turn at the end of '
+     'line 1 (90.0 deg at turn_radius 12 m) passes 5.95 m from it, farther than '
+     'waypoint_tolerance 5 m; make turn_radius at most 10 m, or fly over the ends of the lines '
+     '(turn: fly_over)'),
     ('narrowsurvey', b'base: paper\npath: {kind: survey, spacing: 20, turn_radius: 10, area: '
      b'[[0, 0], [90, 0], [90, 90]]}\n',
-     'path.spacing: 20 m is less than the two 90 deg turns between lines need'),
+     'path.spacing: 20 m is less than the two 90 deg fly-by turns between lines need'),
     ('noarea', b'base: paper\npath: {kind: survey, spacing: 50}\n',
      'path.area: a survey path needs it; give it, e.g. area: [[0, 0], [200, 0]'),
     ('swapped', b'base: paper\npath: {kind: waypoints, frame: geodetic, points: [[63.438, '
      b'10.399], [10.403, 63.438]]}\n', 'path.points[1]: [10.403, 63.438] is'),
-    ('tautoobig', b'base: paper\nreference_initial: {equilibrium: true}\nlimits: '
+    ('tautoobig', b'base: paper\nduration: auto\nreference_initial: {equilibrium: true}\nlimits: '
      b'{tau_r_max: 0.5}\npath: {kind: waypoints, points: [[0, 0], [100, 0], [100, 100]]}\n',
      'path: its feedforward tau_r reaches 1.401 N m at t = 188.06 s on leg 1 (waypoint 1 to 2), '
      'in the turn at waypoint 2, beyond limits.tau_r_max = 0.5 N m'),
-    ('routeinit', b'base: paper\npath: {kind: waypoints, points: [[0, 0], [100, 0]]}\n'
+    ('routeinit', b'base: paper\nduration: 200\npath: {kind: waypoints, points: [[0, 0], '
+     b'[100, 0]]}\n'
      b'reference_initial: {equilibrium: false}\n',
      'reference_initial: sqrt(u_r^2 + v_r^2) = 0.301496 m/s must equal the path speed'),
+    ('cutcorner', b'base: paper\npath: {kind: waypoints, points: [[0, 0], [100, 0], [0, 17.6]], '
+     b'speed: 1.0, turn_radius: 6.59}\n',
+     'path.points: the fly-by turn at waypoint 2 (170.0 deg at turn_radius 6.59 m) passes 84.'),
+    ('flyovershort', b'base: paper\npath: {kind: waypoints, points: [[0, 0], [100, 0], '
+     b'[100, 20]], turn: fly_over}\n',
+     'path.points: leg 2 (waypoint 2 to 3) is 20 m long but its turns need 44 m at turn_radius '
+     '10 m (44 m at waypoint 2 (flown over), 0 m at waypoint 3); make turn_radius at most 4.54'),
+    ('routetoolong', b'base: paper\nduration: 900\npath: {kind: waypoints, points: [[0, 0], '
+     b'[100, 0]]}\n', 'duration: 900 s is longer than the route: its reference stops at '
+     'waypoint 2 at t = '),
+    ('autonoroute', b'base: paper\nduration: auto\n', 'duration: auto needs a route'),
+    ('hardstop', b'base: paper\nduration: auto\npath: {kind: waypoints, points: [[0, 0], '
+     b'[100, 0]], stop_rate: 2.0}\n', 'path: it decelerates too hard at t = '),
 ]
 
 

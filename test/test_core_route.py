@@ -13,7 +13,8 @@ from ship_planner.planner import Planner, ReferenceInitial
 from ship_planner.route import corner_distance, Route, Turn
 from ship_planner.survey import convexity_error, lawnmower
 
-ROUTE = Route([(0, 0), (120, 10), (150, 90), (40, 130), (-30, 60)], 0.8, 12.0)
+#: Fly-by turns of up to 90.6 deg at 12 m: they pass up to 6.05 m from their waypoints.
+ROUTE = Route([(0, 0), (120, 10), (150, 90), (40, 130), (-30, 60)], 0.8, 12.0, tolerance=6.1)
 
 
 def refused(data, *needles):
@@ -26,11 +27,19 @@ def refused(data, *needles):
     return msg
 
 
-def test_derivatives_match_finite_differences_everywhere():
+@pytest.mark.parametrize('route', [
+    ROUTE,
+    # A 170 deg turn flown over, at 0.7 m/s with 8 m turns.
+    Route([(0, 0), (60, 0),
+           (60 - 60 * math.cos(math.radians(10)), 60 * math.sin(math.radians(10)))],
+          0.7, 8.0, turns=['fly_by', 'fly_over', 'fly_by']),
+], ids=['fly_by', 'fly_over'])
+def test_derivatives_match_finite_differences_everywhere(route):
     rng = np.random.default_rng(3)
     h = 1e-4
-    for t in rng.uniform(0.0, ROUTE.duration + 20.0, 400):
-        lo, mid, hi = (np.array(ROUTE.derivatives(t + d)) for d in (-h, 0.0, h))
+    for t in np.concatenate([rng.uniform(0.0, route.end, 400),
+                             route._t_stop + np.array([-0.5, 0.5, 3.0, 7.0])]):  # the stop
+        lo, mid, hi = (np.array(route.derivatives(t + d)) for d in (-h, 0.0, h))
         fd = (hi - lo) / (2 * h)
         for order in range(3):
             for axis in (0, 4):
@@ -39,8 +48,7 @@ def test_derivatives_match_finite_differences_everywhere():
 
 def test_the_third_derivative_is_continuous_where_pieces_join():
     """The curvature and its slope are continuous: x''' and y''' do not jump at a turn."""
-    for piece in ROUTE._pieces[1:]:
-        t = piece.s0 / ROUTE.speed
+    for t in [p.s0 / ROUTE.speed for p in ROUTE._pieces[1:-1]] + [ROUTE._t_stop]:
         before, after = ROUTE.derivatives(t - 1e-7), ROUTE.derivatives(t + 1e-7)
         for i in range(8):
             assert abs(before[i] - after[i]) < 1e-6, (t, i, before[i], after[i])
@@ -66,11 +74,12 @@ def test_straight_parts_lie_on_the_legs_and_the_route_ends_at_the_last_waypoint(
         k = min(range(len(pts) - 1), key=lambda k: _distance_to_segment((x, y), pts[k],
                                                                         pts[k + 1]))
         assert _distance_to_segment((x, y), pts[k], pts[k + 1]) < 1e-9
+    # The reference stops at the last waypoint: within 1 cm at its arrival, nearer later.
     end = ROUTE.derivatives(ROUTE.duration)
-    assert math.hypot(end[0] - pts[-1][0], end[4] - pts[-1][1]) < 1e-9
-    # Beyond the end the route goes on along the last leg at the same speed.
-    later = ROUTE.derivatives(ROUTE.duration + 10.0)
-    assert abs(math.hypot(later[0] - end[0], later[4] - end[4]) - 8.0) < 1e-9
+    assert abs(math.hypot(end[0] - pts[-1][0], end[4] - pts[-1][1]) - 0.01) < 1e-9
+    later = ROUTE.derivatives(ROUTE.end)
+    assert math.hypot(later[0] - pts[-1][0], later[4] - pts[-1][1]) < 0.01 * math.exp(-1.9)
+    assert 0.0 < math.hypot(later[1], later[5]) < 1e-3
 
 
 def _distance_to_segment(p, a, b):
@@ -81,10 +90,13 @@ def _distance_to_segment(p, a, b):
 
 
 def test_speed_is_constant_and_curvature_never_exceeds_one_over_the_turn_radius():
-    for t in np.linspace(0.0, ROUTE.duration, 3001):
+    for t in np.linspace(0.0, ROUTE.end, 3001):
         d = ROUTE.derivatives(t)
         vp = math.hypot(d[1], d[5])
-        assert abs(vp - 0.8) < 1e-12
+        if t <= ROUTE._t_stop:
+            assert abs(vp - 0.8) < 1e-12
+        else:  # the stop, on the straight end of the last leg
+            assert 0.0 < vp < 0.8 and abs(d[1] * d[6] - d[5] * d[2]) < 1e-15
         kappa = (d[1] * d[6] - d[5] * d[2]) / vp ** 3
         assert abs(kappa) <= 1.0 / 12.0 + 1e-12
 
@@ -111,8 +123,9 @@ def test_progress_counts_legs_and_distances():
         assert p.leg >= previous.leg and p.route_to_go <= previous.route_to_go
         assert abs(p.travelled + p.route_to_go - ROUTE.length) < 1e-9
         previous = p
-    end = ROUTE.progress(ROUTE.duration + 1.0)
-    assert (end.leg, end.legs_completed, end.route_to_go) == (5, 4, 0.0)
+    end = ROUTE.progress(ROUTE.duration + 1e-6)
+    assert (end.leg, end.legs_completed) == (5, 4) and end.route_to_go < 0.01
+    assert ROUTE.progress(ROUTE.duration - 1e-3).legs_completed == 3
     # A leg ends in the middle of the turn at its far waypoint.
     mid = [p for p in ROUTE._pieces if p.turn is not None][0]
     t_mid = (mid.s0 + 0.5 * mid.turn.length) / ROUTE.speed
@@ -152,7 +165,26 @@ def test_points_as_pairs_or_flat_lists_and_the_scenario_round_trip():
     ({'points': []}, ('path.points', 'at least two waypoints')),
     ({'points': [[0, 0], [10, 0], [10, 0], [10, 20]]},
      ('waypoint 2 and waypoint 3 are in the same place', 'remove the repeated one')),
-    ({'points': [[0, 0], [100, 0], [0, 1]]}, ('turns 179.4 deg at waypoint 2', 'add a waypoint')),
+    ({'points': [[0, 0], [100, 0], [0, 1]]}, ('turns 179.4 deg at waypoint 2', 'add a waypoint',
+                                              'fly over it (fly_over: [2]')),
+    ({'points': [[0, 0], [100, 0], [0, 17.6]], 'turn_radius': 6.59},
+     ('the fly-by turn at waypoint 2 (170.0 deg at turn_radius 6.59 m) passes 84', 'from it, '
+      'farther than waypoint_tolerance 5 m; make turn_radius at most 0.39', 'fly_over: [2]')),
+    ({'points': [[0, 0], [100, 0], [100, 100]], 'waypoint_tolerance': 4.0},
+     ('passes 4.96 m from it', 'make turn_radius at most 8.06 m')),
+    ({'points': [[0, 0], [100, 0], [100, 30]], 'turn': 'fly_over'},
+     ('leg 2 (waypoint 2 to 3) is 30 m long but its turns need 44 m at turn_radius 10 m',
+      '44 m at waypoint 2 (flown over)', 'make turn_radius at most 6.81 m')),
+    ({'points': [[0, 0], [100, 0], [100, 100]], 'fly_over': [3]},
+     ('path.fly_over[0]: 3 is not a waypoint with a turn', 'from 2 to 2')),
+    ({'points': [[0, 0], [100, 0], [100, 100], [0, 100]], 'fly_over': [2], 'fly_by': [2]},
+     ('path.fly_by[0]: waypoint 2 is in both fly_over and fly_by',)),
+    ({'points': [[0, 0], [100, 0], [100, 100]], 'fly_over': [2.5]},
+     ('path.fly_over[0]: 2.5 is not a waypoint',)),
+    ({'points': [[0, 0], [5, 0]], 'speed': 1.0},
+     ('leg 1 (waypoint 1 to 2) is too short to stop on', 'needs 7.39 m at 1 m/s',
+      'stop_rate 0.2 1/s')),
+    ({'turn': 'cut'}, ('path.turn', 'fly_by, fly_over')),
     ({'points': [[0, 0], [100, 0], [100, 15], [200, 15]], 'turn_radius': 10.0},
      ('leg 2 (waypoint 2 to 3) is 15 m long', 'make turn_radius at most 4.08 m')),
     ({'points': [0, 0, 1]}, ('path.points', 'even length')),
@@ -248,13 +280,17 @@ def test_convexity_of_both_windings():
     assert convexity_error(square) == '' and convexity_error(square[::-1]) == ''
 
 
-def test_the_reference_and_its_feedforward_are_continuous_along_a_route():
+@pytest.mark.parametrize('path', [
+    Waypoints(points=(0.0, 0.0, 60.0, 0.0, 60.0, 40.0, 10.0, 80.0), speed=0.5, turn_radius=6.0),
+    # A 150 deg turn flown over: two turns back to back, then the stop.
+    Waypoints(points=(0.0, 0.0, 60.0, 0.0, 60.0 - 60.0 * math.cos(math.radians(30.0)),
+                      30.0), speed=0.5, turn_radius=6.0, turn='fly_over'),
+], ids=['fly_by', 'fly_over'])
+def test_the_reference_and_its_feedforward_are_continuous_along_a_route(path):
     """The planner on a route: no jump in tau_ur, tau_rr where the turns begin and end."""
-    path = Waypoints(points=(0.0, 0.0, 60.0, 0.0, 60.0, 40.0, 10.0, 80.0), speed=0.5,
-                     turn_radius=6.0)
     planner = Planner(ShipParams(), path, 0.02, init=ReferenceInitial(equilibrium=True))
     taus = []
-    for _ in range(int(path.route.duration / 0.02)):
+    for _ in range(int(path.route.end / 0.02)):
         ref = planner.reference()
         taus.append((ref.tau_u, ref.tau_r))
         planner.advance()

@@ -50,19 +50,23 @@ def progress_messages(bag):
 
 
 def test_a_geodetic_route_in_the_sil_reports_its_legs(tmp_path):
+    from ship_sil.scenario import load_scenario
     local = [(0.0, 0.0), (60.0, 0.0), (75.0, 45.0), (20.0, 70.0)]
-    scenario = geodetic_route(tmp_path, local, 170)
+    scenario = geodetic_route(tmp_path, local, 'auto')
     proc = run_sil('--scenario', scenario, '--out', tmp_path / 'bag')
-    assert 'route: 3 of 3 legs completed (legs 1, 2, 3)' in proc.stdout, proc.stdout
+    assert 'route: 3 of 3 legs completed (legs 1, 2, 3) by the ship: 4 of 4 waypoints reached ' \
+        'by the ship (within 5 m); the last waypoint reached at t = ' in proc.stdout, proc.stdout
+    steps = load_scenario(str(scenario)).steps  # duration: auto, the route's end
     progress = progress_messages(tmp_path / 'bag')
-    assert len(progress) == 171  # one a second of the reference, and the last sample
+    # One a second of the reference, and the last sample.
+    assert len(progress) == len(range(0, steps, 50)) + ((steps - 1) % 50 != 0)
     legs = [int(v['leg']) for _, _, v in progress]
     to_go = [float(v['route_to_go_m']) for _, _, v in progress]
     assert legs == sorted(legs) and legs[0] == 1 and set(legs) == {1, 2, 3, 4}
-    assert to_go == sorted(to_go, reverse=True) and to_go[-1] == 0.0
-    assert progress[0][1].startswith('leg 1 of 3 (waypoint 1 to 2)')
-    assert progress[-1][1] == 'route finished: 3 of 3 legs'
-    assert all(v['legs'] == '3' for _, _, v in progress)
+    assert to_go == sorted(to_go, reverse=True) and to_go[-1] < 0.01  # stopped at the end
+    assert progress[0][1].startswith('reference: leg 1 of 3 (waypoint 1 to 2)')
+    assert progress[-1][1] == 'reference: route finished, 3 of 3 legs'
+    assert all(v['legs'] == '3' and v['progress_of'] == 'reference' for _, _, v in progress)
     # Legs and errors in the analysis; the waypoints are in the XY figure's data.
     out = tmp_path / 'analysis'
     an = subprocess.run([sys.executable, 'scripts/analyze_bag.py', tmp_path / 'bag', '--out',
@@ -81,7 +85,7 @@ def test_a_geodetic_route_in_the_sil_reports_its_legs(tmp_path):
 def test_a_survey_in_the_sil_flies_every_line(tmp_path):
     scenario = tmp_path / 'survey.yaml'
     scenario.write_text(
-        'name: survey\nbase: paper\nduration: 340\n'
+        'name: survey\nbase: paper\nduration: auto\n'
         'path: {kind: survey, area: [[0, 0], [80, 0], [80, 60], [0, 60]], spacing: 20, '
         'turn_radius: 5, speed: 1.0, line_heading: 0.0, start_side: left}\n'
         'reference_initial: {equilibrium: true}\ncontroller: {law: robust}\n'
@@ -89,11 +93,40 @@ def test_a_survey_in_the_sil_flies_every_line(tmp_path):
     proc = run_sil('--scenario', scenario, '--out', tmp_path / 'bag')
     # Three lines at y = 50, 30, 10 (the first on the left), joined by two legs across.
     assert 'route: 5 of 5 legs completed' in proc.stdout, proc.stdout
+    assert 'survey coverage 99.' in proc.stdout or 'survey coverage 100.0 %' in proc.stdout
     from ship_sil.analysis.metrics import load_run, metrics
     mission = metrics(load_run(tmp_path / 'bag'))['mission']
+    assert mission['coverage']['fraction'] >= 0.99, mission['coverage']
     ys = [round(y, 6) for _, y in mission['waypoints']]
     assert ys == [50.0, 50.0, 30.0, 30.0, 10.0, 10.0]
     assert all(leg['cross_track_max_m'] < 0.05 for leg in mission['legs']), mission['legs']
+
+
+def test_a_sharp_fly_over_turn_in_the_sil_is_flown_through_its_waypoint(tmp_path):
+    """A 170 deg turn flown over, over DDS: the ship's track in the bag, read independently."""
+    a = math.radians(170.0)
+    points = [(0.0, 0.0), (60.0, 0.0), (60.0 + 45.0 * math.cos(a), 45.0 * math.sin(a))]
+    scenario = tmp_path / 'sharp.yaml'
+    scenario.write_text(
+        'name: sharp\nbase: paper\nduration: auto\n'
+        f'path: {{kind: waypoints, points: {[list(p) for p in points]}, speed: 1.0, '
+        'turn_radius: 8.0, turn: fly_over}\n'
+        'initial_state: {x: 0.0, y: -1.0, psi: 0.0, u: 1.0}\n'
+        'limits: {tau_u_max: 150.0, tau_r_max: 40.0}\n')
+    proc = run_sil('--scenario', scenario, '--out', tmp_path / 'bag')
+    assert 'route: 2 of 2 legs completed (legs 1, 2) by the ship: 3 of 3 waypoints reached by ' \
+        'the ship (within 5 m); the last waypoint reached at t = ' in proc.stdout, proc.stdout
+    msgs = read_mcap(tmp_path / 'bag')
+    track = [(m.pose.pose.position.x, m.pose.pose.position.y) for _, m, _ in msgs['/ship/odom']]
+    ref = [(m.x, m.y) for _, m, _ in msgs['/ship/reference']]
+
+    def closest(xy, p):
+        return min(math.hypot(x - p[0], y - p[1]) for x, y in xy)
+    assert closest(ref, points[1]) < 0.02  # the reference goes through the turn's waypoint
+    assert closest(track, points[1]) < 0.1, closest(track, points[1])  # and so does the ship
+    assert math.hypot(track[-1][0] - points[2][0], track[-1][1] - points[2][1]) < 0.05
+    last = progress_messages(tmp_path / 'bag')[-1]
+    assert last[1] == 'reference: route finished, 2 of 2 legs', last
 
 
 def test_a_geodetic_route_against_the_emulator_in_a_southern_datum(vessel_env, tmp_path):

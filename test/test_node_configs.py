@@ -84,8 +84,8 @@ def test_the_planner_takes_a_geodetic_route_from_a_parameters_file(tmp_path):
     from ship_planner.planner_node import PlannerNode
     path = tmp_path / 'planner.yaml'
     path.write_text(
-        '/**/planner:\n  ros__parameters:\n    mode: external\n    path:\n'
-        '      kind: waypoints\n      frame: geodetic\n      datum_lat: -22.9\n'
+        '/**/planner:\n  ros__parameters:\n    mode: external\n    duration: 300.0\n'
+        '    path:\n      kind: waypoints\n      frame: geodetic\n      datum_lat: -22.9\n'
         '      datum_lon: -43.2\n      points: [-22.9, -43.2, -22.9, -43.198, -22.8985, -43.198]\n'
         '      speed: 1.0\n      turn_radius: 10.0\n    reference_initial:\n'
         '      equilibrium: true\n')
@@ -117,13 +117,27 @@ def test_a_boat_side_planner_refuses_a_route_without_points_and_takes_integers(t
     assert 'path.points: a waypoints path needs it; set it in the parameters file' in proc.stderr
     import rclpy
     from ship_planner.planner_node import PlannerNode
-    path.write_text('/**/planner:\n  ros__parameters:\n    mode: external\n    path:\n'
+    path.write_text('/**/planner:\n  ros__parameters:\n    mode: external\n'
+                    '    duration: 300.0\n    path:\n'
                     '      kind: waypoints\n      points: [0, 0, 100, 0, 100, 50]\n'
+                    '      fly_over: [2]\n      waypoint_tolerance: 3.0\n'
                     '    reference_initial:\n      equilibrium: true\n')
     rclpy.init(args=['--ros-args', '--params-file', str(path)])
     try:
         node = PlannerNode()
         assert node.planner.path.points == (0.0, 0.0, 100.0, 0.0, 100.0, 50.0)
+        assert node.planner.path.route.kinds[1] == 'fly_over'
+        assert node.planner.path.route.tolerance == 3.0
         node.destroy_node()
     finally:
         rclpy.shutdown()
+    # The planner's default duration (450 s) is longer than this route's stop at waypoint 3.
+    path.write_text('/**/planner:\n  ros__parameters:\n    mode: external\n    path:\n'
+                    '      kind: waypoints\n      points: [0, 0, 100, 0, 100, 50]\n'
+                    '    reference_initial:\n      equilibrium: true\n')
+    proc = subprocess.run([sys.executable, '-m', 'ship_planner.planner_node', '--ros-args',
+                           '--params-file', str(path)], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2 and proc.stderr.count('\n') == 1, proc.stderr
+    assert 'duration: 450 s is longer than the route: its reference stops at waypoint 3 at ' \
+        't = ' in proc.stderr, proc.stderr

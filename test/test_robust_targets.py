@@ -60,7 +60,7 @@ def test_a_short_capture_run_gives_finite_numbers():
 def test_capture_starts_right_of_the_route_and_outside_the_circle():
     data, deadline = targets.capture_scenario('route', 50.0, 45.0)
     assert data['initial_state']['y'] == pytest.approx(-50.0, abs=0.01)  # south of waypoint 1
-    assert data['duration'] == 730.0 and deadline == 170.0  # the route's own duration
+    assert data['duration'] == 756.24 and deadline == 170.0  # the route's own (auto) duration
     assert data['controller']['law'] == 'robust'
     data, _ = targets.capture_scenario('circle', 200.0, 0.0)
     assert (data['initial_state']['x'], data['duration']) == (225.0, 380.0)

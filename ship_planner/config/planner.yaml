@@ -5,6 +5,23 @@
 # Use: lib/ship_planner/planner_node --ros-args -r __ns:=/ship \
 #          --params-file share/ship_planner/config/planner.yaml   (paths in the install space)
 # Every parameter is read-only; units are in brackets.
+#
+# A route instead of the sinusoid (docs/missions.md): path.kind waypoints (or survey) declares
+# its own keys, e.g.
+#     duration: 400.0              # at most the route's arrival plus 10 s (it stops there)
+#     path:
+#       kind: waypoints
+#       frame: local               # or geodetic, with datum_lat, datum_lon
+#       points: [0.0, 0.0, 200.0, 0.0, 200.0, 150.0]
+#       speed: 1.0                 # [m/s]
+#       turn_radius: 10.0          # [m] smallest radius of curvature in a turn
+#       waypoint_tolerance: 5.0    # [m] how near the route must pass every waypoint
+#       turn: fly_by               # or fly_over: through each waypoint, then the turn
+#       fly_over: [2.0]            # waypoints (from 1) flown over whatever turn says
+#       fly_by: []                 # waypoints (from 1) flown by whatever turn says
+#       stop_rate: 0.2             # [1/s] speed decay of the stop; below d22 / m22
+#     reference_initial:
+#       equilibrium: true
 /**/planner:
   ros__parameters:
     # reference rate [Hz]; > 0 and <= 1000

@@ -13,7 +13,8 @@ from typing import ClassVar
 from ship_core.config import ConfigError, finite_number, from_dict, param, to_dict, validate
 from ship_core.geodesy import datum_error, DEFAULT_DATUM, LocalFrame
 from ship_core.limits import MAX_SPEED
-from ship_planner.route import corner_distance, round_down, round_up, Route
+from ship_planner.route import (DEFAULT_TOLERANCE, FLY_BY, FLY_OVER, FlyOver, round_down,
+                                round_up, Route, STOP_RATE, Turn, TURN_KINDS)
 from ship_planner.survey import lawnmower, SurveyNames
 
 
@@ -114,8 +115,20 @@ def _flat(value, where: str):
     return [c for pair in value for c in pair]
 
 
+def _numbers(value, where: str):
+    """Return a single waypoint number as a list of one (fly_over: 3 is fly_over: [3])."""
+    return [value] if isinstance(value, (int, float)) and not isinstance(value, bool) else value
+
+
 class _RoutePath(Path):
     """A path that is a Route (``self.route``), from points in the odom frame or as [lat, lon]."""
+
+    def _route(self, points, where: str, turns, names=None) -> Route:
+        """Build the route of the points with this path's speed, radius, tolerance and stop."""
+        extra = {} if names is None else {'names': names}
+        return Route(points, self.speed, self.turn_radius, where,
+                     tolerance=self.waypoint_tolerance, turns=turns, stop_rate=self.stop_rate,
+                     **extra)
 
     def derivatives(self, t):
         return self.route.derivatives(t)
@@ -159,6 +172,12 @@ _DATUM_DOC = ('latitude of the origin of the odom frame (the vessel driver datum
               'are around it when geodetic)')
 _SPEED_DOC = 'speed along the route'
 _RADIUS_DOC = 'smallest radius of curvature in a turn'
+_TOLERANCE_DOC = ('how near the route must pass every waypoint, and the ship come, for the '
+                  'waypoint to count as reached')
+_TURN_DOC = ('how every waypoint is turned at: fly_by (the turn cuts the corner, within '
+             'waypoint_tolerance) or fly_over (through the waypoint, then the turn)')
+_STOP_DOC = ('decay rate of the speed in the stop at the last waypoint; below d22 / m22 of '
+             'the model')
 #: Upper bounds of a route's lengths [m] and speed [m/s] (ship_core.limits).
 _MAX_LENGTH = 1e6
 
@@ -179,13 +198,39 @@ class Waypoints(_RoutePath):
                              ge=-180.0, le=180.0)
     speed: float = param(0.5, _SPEED_DOC, 'm/s', gt=0.0, le=MAX_SPEED)
     turn_radius: float = param(10.0, _RADIUS_DOC, 'm', gt=0.0, le=_MAX_LENGTH)
+    waypoint_tolerance: float = param(DEFAULT_TOLERANCE, _TOLERANCE_DOC, 'm', gt=0.0,
+                                      le=_MAX_LENGTH)
+    turn: str = param(FLY_BY, _TURN_DOC, choices=TURN_KINDS)
+    fly_over: tuple = param((), 'waypoints flown over whatever turn says, numbered from 1')
+    fly_by: tuple = param((), 'waypoints flown by whatever turn says, numbered from 1')
+    stop_rate: float = param(STOP_RATE, _STOP_DOC, '1/s', gt=0.0, le=100.0)
 
     def __post_init__(self):
         validate(self)
-        route = Route(self._check_frame('points'), self.speed, self.turn_radius, 'points')
+        points = self._check_frame('points')
+        route = self._route(points, 'points', self._turn_kinds(len(points)))
         object.__setattr__(self, 'route', route)
 
+    def _turn_kinds(self, n: int) -> list:
+        """Return the turn kind of each of n waypoints (turn, fly_over, fly_by)."""
+        kinds = [self.turn] * n
+        seen = {}
+        for field, kind in (('fly_over', FLY_OVER), ('fly_by', FLY_BY)):
+            for i, number in enumerate(getattr(self, field)):
+                if number != int(number) or not 2 <= number <= n - 1:
+                    raise ConfigError(f'{field}[{i}]: {number:g} is not a waypoint with a turn; '
+                                      f'give waypoint numbers from 2 to {n - 1} (numbered from 1, '
+                                      f'the first and the last have no turn)')
+                k = int(number) - 1
+                if seen.get(k, kind) != kind:
+                    raise ConfigError(f'{field}[{i}]: waypoint {k + 1} is in both fly_over and '
+                                      f'fly_by; keep it in one')
+                seen[k] = kind
+                kinds[k] = kind
+        return kinds
+
     _parse_points = staticmethod(_flat)
+    _parse_fly_over = _parse_fly_by = staticmethod(_numbers)
 
 
 @dataclass(frozen=True)
@@ -208,25 +253,34 @@ class Survey(_RoutePath):
     start_side: str = param('right', 'side of the area (seen along line_heading) of the first '
                             'line', choices=('right', 'left'))
     extend_lines: bool = param(True, 'extend each line beyond the area by the corner distance '
-                               'of a 90 deg turn (1.84 turn_radius), so that it is straight '
-                               'across the whole area')
+                               'of a 90 deg fly-by turn (1.84 turn_radius), so that it is '
+                               'straight across the whole area')
     speed: float = param(0.5, _SPEED_DOC, 'm/s', gt=0.0, le=MAX_SPEED)
     turn_radius: float = param(10.0, _RADIUS_DOC, 'm', gt=0.0, le=_MAX_LENGTH)
+    waypoint_tolerance: float = param(DEFAULT_TOLERANCE, _TOLERANCE_DOC + ' (the ends of the '
+                                      'lines)', 'm', gt=0.0, le=_MAX_LENGTH)
+    turn: str = param(FLY_BY, _TURN_DOC, choices=TURN_KINDS)
+    stop_rate: float = param(STOP_RATE, _STOP_DOC, '1/s', gt=0.0, le=100.0)
 
     def __post_init__(self):
         validate(self)
         polygon = self._check_frame('area')
-        corner = corner_distance(math.pi / 2, self.turn_radius)  # of each 90 deg turn
+        # Each 90 deg turn: how much of the line before it and of the link after it it takes.
+        if self.turn == FLY_OVER:
+            before, after = 0.0, FlyOver(math.pi / 2, self.turn_radius).rejoin
+        else:
+            before = after = Turn(math.pi / 2, self.turn_radius).corner
         points = lawnmower(polygon, self.spacing, self.line_heading, self.first_direction,
-                           self.start_side, corner if self.extend_lines else 0.0)
-        need = 2 * corner
+                           self.start_side, before if self.extend_lines else 0.0)
+        need = before + after
         if len(points) > 2 and self.spacing < need * (1 - 1e-12):  # more than one line
             fix = round_down(self.turn_radius * self.spacing / need)
-            raise ConfigError(f'spacing: {self.spacing:g} m is less than the two 90 deg turns '
-                              f'between lines need ({need:.3g} m at turn_radius '
-                              f'{self.turn_radius:g} m); make spacing at least '
-                              f'{round_up(need):g} m or turn_radius at most {fix:g} m')
-        route = Route(points, self.speed, self.turn_radius, 'area', SurveyNames())
+            raise ConfigError(f'spacing: {self.spacing:g} m is less than the two 90 deg '
+                              f'{self.turn.replace("_", "-")} turns between lines need '
+                              f'({need:.3g} m at turn_radius {self.turn_radius:g} m); make '
+                              f'spacing at least {round_up(need):g} m or turn_radius at most '
+                              f'{fix:g} m')
+        route = self._route(points, 'area', [self.turn] * len(points), SurveyNames())
         object.__setattr__(self, 'route', route)
         object.__setattr__(self, 'polygon', tuple(polygon))  # the area in the odom frame
 

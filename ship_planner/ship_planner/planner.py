@@ -71,7 +71,7 @@ from ship_core.frames import wrap_angle
 from ship_core.limits import all_finite, COMMAND_BOUNDS, STATE_BOUNDS, why_implausible
 from ship_core.model import inverse_dynamics, ShipParams
 from ship_core.reference import plausible_reference, Reference
-from ship_planner.route import round_up
+from ship_planner.route import round_down, round_up, SETTLING_MARGIN
 
 #: Below this path speed [m/s] the course beta is undefined and the internal dynamics singular.
 MIN_PATH_SPEED = 1e-3
@@ -215,21 +215,43 @@ def check_feasible(p: ShipParams, path, t0: float, duration: float) -> None:
                           f'the planner needs m22 > m11')
     n = max(1000, int(duration / 0.1))
     times = [t0 + duration * i / n for i in range(n + 1)]
+    route = getattr(path, 'route', None)
+    # A route's stop at its last waypoint comes to rest asymptotically (ship_planner.route):
+    # its speed is down to route.min_speed at the latest end of its run.
+    floor = MIN_PATH_SPEED if route is None else min(MIN_PATH_SPEED, 0.5 * route.min_speed)
     # Speed first: a path that stops also decelerates without bound just before it stops.
     for t in times:
         d = _finite('derivatives', path.derivatives, t)
         vp = math.hypot(d[1], d[5])
-        if not vp >= MIN_PATH_SPEED:
+        if not vp >= floor:
             raise ConfigError(f'path: its speed v_p = {vp:.3g} m/s falls below '
-                              f'{MIN_PATH_SPEED:g} m/s at t = {t:.2f} s; the course beta and '
+                              f'{floor:g} m/s at t = {t:.2f} s; the course beta and '
                               f'the reference sway dynamics are singular there')
     for t in times:
         k = _finite('speed and course (eq. (5)-(8))', lambda t: path_kinematics(path, t), t)
         rate = p.d22 + p.m22 * k.vp_d / k.vp
         if rate <= 0.0:
+            fix = '' if route is None else (
+                f'; in the stop at the last waypoint make path.stop_rate less than d22 / m22 = '
+                f'{round_down(p.d22 / p.m22):g} 1/s')
             raise ConfigError(f'path: it decelerates too hard at t = {t:.2f} s '
                               f'(d22 + m22 dv_p/dt / v_p = {rate:.3g} <= 0): the reference sway '
-                              f'dynamics are unstable there')
+                              f'dynamics are unstable there{fix}')
+
+
+def check_duration(path, duration: float) -> None:
+    """Raise ConfigError if a route's run lasts longer than its stop at the last waypoint.
+
+    The reference comes to rest at the last waypoint (ship_planner.route); the run may last
+    up to the route's ``end``, its arrival plus the settling margin.
+    """
+    route = getattr(path, 'route', None)
+    if route is not None and duration > route.end * (1.0 + 1e-12):
+        raise ConfigError(f'duration: {duration:g} s is longer than the route: its reference '
+                          f'stops at {route.names.waypoint(len(route.points) - 1)} at t = '
+                          f'{route.arrival:.1f} s, and a run may go on '
+                          f'{SETTLING_MARGIN:g} s more; make duration at most '
+                          f'{math.floor(route.end):g} s, or duration: auto')
 
 
 def where_on(path, t: float) -> str:
@@ -239,7 +261,7 @@ def where_on(path, t: float) -> str:
         return ''
     leg, turn = route.leg_at(t), route.turn_at(t)
     if leg >= len(route.leg_lengths):
-        return ' (after the last waypoint)'
+        return ' (in the stop at the last waypoint)'
     at = f', in the turn at {route.names.waypoint(turn)}' if turn >= 0 else ''
     return f' on {route.names.leg(leg)}{at}'
 

@@ -18,8 +18,9 @@ RELIABLE, KEEP_ALL /clock loses nothing, and the planner needs no wall-clock liv
 of its own.
 
 On a route (path kinds ``waypoints`` and ``survey``) the planner also publishes the mission's
-progress on ``planner/status`` (diagnostic_msgs/DiagnosticArray): the active leg and the
-distances to go along the route, at the stamp of every reference sample that starts a second
+progress on ``planner/status`` (diagnostic_msgs/DiagnosticArray): the reference's active leg
+and its distances to go along the route (the reference's progress, not the ship's: what the
+ship reached is the analysis's), at the stamp of every reference sample that starts a second
 of the run and of the last one (values in docs/missions.md).
 
 In ``external`` mode (a real or emulated vessel, no /clock, the node clock is the wall clock)
@@ -39,8 +40,8 @@ from ship_core.frames import quaternion_from_yaw, WORLD_FRAME
 from ship_core.model import ShipParams
 from ship_interfaces.msg import ReferenceState
 from ship_planner.paths import path_from_dict, PATHS, REQUIRED, Sinusoid
-from ship_planner.planner import (check_turns, Planner, PlannerError, ReferenceInitial,
-                                  sample_path)
+from ship_planner.planner import (check_duration, check_turns, Planner, PlannerError,
+                                  ReferenceInitial, sample_path)
 from ship_ros_common.cdr import encode_diagnostic_array, encode_path
 from ship_ros_common.conversions import clock_of
 from ship_ros_common.parameters import declare_record, declare_simple, read_record
@@ -95,6 +96,7 @@ class PlannerNode(Node):
         self.steps = int(round(duration * rate))
         self.planner = Planner(model, path, 1.0 / rate, substeps, init=init)
         check_turns(path, 1.0 / rate)
+        check_duration(path, duration)
         self.path_spacing = declare_simple(self, 'path_spacing', 0.5, 'time between the poses '
                                            'of reference_path (published once per run)', 's',
                                            gt=0.0)
@@ -208,12 +210,12 @@ class PlannerNode(Node):
         """Publish where the route's reference is at t on planner/status, stamped ns."""
         p = self.route.progress(t)
         if p.legs_completed >= p.legs:
-            message = f'route finished: {p.legs} of {p.legs} legs'
+            message = f'reference: route finished, {p.legs} of {p.legs} legs'
         else:
-            message = (f'leg {p.leg} of {p.legs} ({self.route.names.ends(p.leg - 1)}): '
+            message = (f'reference: leg {p.leg} of {p.legs} ({self.route.names.ends(p.leg - 1)}): '
                        f'{p.leg_to_go:.1f} m to its end, {p.route_to_go:.1f} m to the last '
                        f'waypoint')
-        values = [('leg', str(p.leg)), ('legs', str(p.legs)),
+        values = [('progress_of', 'reference'), ('leg', str(p.leg)), ('legs', str(p.legs)),
                   ('legs_completed', str(p.legs_completed)),
                   ('leg_to_go_m', f'{p.leg_to_go:.3f}'),
                   ('route_to_go_m', f'{p.route_to_go:.3f}'),

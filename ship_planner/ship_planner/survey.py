@@ -142,5 +142,9 @@ class SurveyNames(Names):
 
     leg = ends
 
+    def fly_over(self, k: int) -> str:
+        """Return how to fly over the line ends instead."""
+        return 'fly over the ends of the lines (turn: fly_over)'
+
     fix_leg = 'or set extend_lines: true'
     fix_turn = 'change first_direction or start_side'

@@ -26,8 +26,8 @@ from ship_core.manoeuvring import ManoeuvringModel
 from ship_core.model import ShipParams
 from ship_core.thrusters import Thrusters
 from ship_planner.paths import Path, path_from_dict, PATHS, ROUTE_KINDS, Sinusoid
-from ship_planner.planner import (check_feasible, check_limits, check_turns, initial_gamma,
-                                  Planner, ReferenceInitial)
+from ship_planner.planner import (check_duration, check_feasible, check_limits, check_turns,
+                                  initial_gamma, Planner, ReferenceInitial)
 from ship_plant.environment import OdometryNoise
 from ship_plant.mismatch import ModelMismatch
 from ship_plant.plant import Disturbance, ShipState
@@ -72,7 +72,8 @@ class Scenario:
     """A complete, validated SIL scenario."""
 
     name: str = param('custom', 'name of the scenario (used in bag names)')
-    duration: float = param(450.0, 'simulated duration', 's', gt=0.0, le=1e6)
+    duration: float = param(450.0, 'simulated duration (auto on a route: until the route is '
+                            'done, plus a settling margin)', 's', gt=0.0, le=1e6)
     control_rate: float = param(50.0, 'control (and odometry, reference) rate', 'Hz',
                                 gt=0.0, le=1000.0)
     plant_substeps: int = param(1, 'RK4 steps of the plant per control period', ge=1, le=1000)
@@ -117,6 +118,7 @@ class Scenario:
         if abs(delay - round(delay)) > 1e-6:
             raise ConfigError(f'limits.delay: {self.limits.delay:g} s is not a whole number of '
                               f'control periods at {self.control_rate:g} Hz')
+        check_duration(self.path, self.duration)
         check_feasible(self.model, self.path, 0.0, self.duration)
         _check_path_plausible(self.path, self.duration)
         # Fails with ConfigError when the initial reference velocities contradict the path.
@@ -298,7 +300,26 @@ def scenario_from_dict(data: dict, where: str = '') -> Scenario:
         if not isinstance(base, str) or base not in BUILTIN:
             raise ConfigError(f'{where}base: must be one of {", ".join(BUILTIN)}, got {base!r}')
         data = _merge(BUILTIN[base].to_dict(), data)
-    return from_dict(Scenario, data, where)
+    return from_dict(Scenario, _auto_duration(data, where), where)
+
+
+def _auto_duration(data: dict, where: str) -> dict:
+    """Return data with ``duration: auto`` resolved on a route: until its end (Route.end).
+
+    That is the reference's arrival at the last waypoint plus the settling margin
+    (ship_planner.route.SETTLING_MARGIN), rounded down to a whole control period.
+    """
+    if data.get('duration') != 'auto':
+        return data
+    path = data.get('path')
+    if not (isinstance(path, dict) and path.get('kind') in ROUTE_KINDS):
+        raise ConfigError(f'{where}duration: auto needs a route (path kind waypoints or '
+                          f'survey); give the duration in seconds')
+    route = path_from_dict(path, where + 'path').route
+    rate = data.get('control_rate', Scenario.control_rate)
+    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not rate > 0:
+        return data  # the control rate's own check names it
+    return {**data, 'duration': math.floor(route.end * rate + 1e-9) / rate}
 
 
 def load_scenario(name_or_file: str) -> Scenario:

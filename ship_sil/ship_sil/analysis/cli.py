@@ -85,9 +85,26 @@ def main(argv=None) -> int:
 
 
 def print_legs(mission: dict) -> None:
-    """Print the route's legs with their cross- and along-track errors (RMS and largest)."""
-    print(f'route: {mission["legs_completed"]} of {mission["legs_total"]} legs completed, '
+    """Print the route's waypoints as the ship reached them, and its legs with their errors."""
+    last = mission['last_waypoint_reached_t_s']
+    print(f'route: {mission["waypoints_reached"]} of {mission["waypoints_total"]} waypoints '
+          f'reached by the ship (within {mission["waypoint_tolerance_m"]:g} m), '
+          f'{mission["legs_completed"]} of {mission["legs_total"]} legs completed, the last '
+          f'waypoint {"at t = %.1f s" % last if last is not None else "not reached"} '
+          f'(the reference: {mission["legs_completed_by_reference"]} legs); '
           f'{mission["route_length_m"]:.1f} m in {mission["route_duration_s"]:.1f} s')
+    print(f'{"waypoint":>8} {"reached":>8} {"at t s":>8} {"closest m":>10} {"at t s":>8}')
+    for p in mission['waypoint_passes']:
+        if p['closest_m'] is None:
+            continue
+        at = f'{p["reached_t_s"]:8.1f}' if p['reached'] else f'{"-":>8}'
+        print(f'{p["waypoint"]:>8} {"yes" if p["reached"] else "no":>8} {at} '
+              f'{p["closest_m"]:10.3g} {p["closest_t_s"]:8.1f}')
+    if 'coverage' in mission:
+        c = mission['coverage']
+        print(f'survey coverage: {100 * c["fraction"]:.2f} % of the area within '
+              f'{c["swath_half_width_m"]:g} m of the ship\'s track ({c["gap_cells"]} gap cells '
+              f'of {c["cell_m"]:.3g} m)')
     print(f'{"leg":>4} {"waypoints":>10} {"length m":>9} {"done":>5} {"cross rms m":>12} '
           f'{"cross max m":>12} {"along rms m":>12} {"along max m":>12}')
     for row in mission['legs']:

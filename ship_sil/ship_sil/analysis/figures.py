@@ -12,7 +12,7 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from ship_sil.analysis.metrics import run_names  # noqa: E402
-from ship_sil.analysis.mission import route_path_of  # noqa: E402
+from ship_sil.analysis.mission import route_path_of, survey_coverage  # noqa: E402
 
 SIZE = (12.0, 7.0)  # inches
 DPI = 100  # so every figure is 1200 x 700 pixels
@@ -72,6 +72,12 @@ def figures(runs, out: Path, zoom: float = 70.0, prefix: str = '', labels=None) 
         if path is not None and hasattr(path, 'polygon'):  # a survey's area
             xs, ys = zip(*(path.polygon + path.polygon[:1]))
             ax.fill(xs, ys, color='C2', alpha=0.08, label='survey area')
+            fraction, gaps, cell = survey_coverage(path.polygon, path.spacing,
+                                                   run.true_state[:, :2])
+            if len(gaps):  # the area farther than half a spacing from the track
+                ax.scatter(gaps[:, 0], gaps[:, 1], s=1.0, marker='s', color='C3', alpha=0.5,
+                           linewidths=0, label=f'coverage gaps ({100 * (1 - fraction):.1f} % '
+                           f'of the area)')
         if path is not None:  # a route's waypoints, numbered from 1
             xs, ys = zip(*path.route.points)
             ax.plot(xs, ys, 's', color='C2', markersize=5, linestyle=':', linewidth=0.8,
@@ -79,6 +85,10 @@ def figures(runs, out: Path, zoom: float = 70.0, prefix: str = '', labels=None) 
             for n, (x, y) in enumerate(path.route.points, start=1):
                 ax.annotate(str(n), (x, y), textcoords='offset points', xytext=(4, 4),
                             fontsize=8, color='C2')
+                circle = plt.Circle((x, y), path.route.tolerance, color='C2', fill=False,
+                                    linewidth=0.6, alpha=0.6, label=None if n > 1 else
+                                    f'waypoint tolerance ({path.route.tolerance:g} m)')
+                ax.add_patch(circle)  # the waypoint tolerance
     ax.set_xlabel('x [m] (odom, east)')
     ax.set_ylabel('y [m] (odom, north)')
     ax.set_title('Ship and reference path in the X-Y plane (paper Fig. 3 / 8)')

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 from ship_core.frames import yaw_from_quaternion
 from ship_sil import yaml_io
-from ship_sil.analysis.mission import mission_metrics, route_of, track_errors
+from ship_sil.analysis.mission import mission_metrics, route_path_of, track_errors
 from ship_sil.analysis.tracking import heading_errors, settling_time
 from ship_sil.bags.mcap_io import bag_metadata, BagError, stream_messages
 
@@ -333,10 +333,11 @@ def metrics(run: Run, position_threshold: float = 0.1, heading_threshold: float 
         out['after_transient'].update(planner_heading_rms_rad=rms(planner[late]),
                                       planner_heading_max_rad=float(planner[late].max()))
         out['final']['planner_heading_rad'] = float(planner[-1])
-    route = route_of(run.scenario)
-    if route is not None and len(run.t):  # a route: errors per leg (ship_sil.analysis.mission)
+    path = route_path_of(run.scenario)
+    if path is not None and len(run.t):  # a route: errors per leg (ship_sil.analysis.mission)
+        route = path.route
         errors = track_errors(run, route)
-        out['mission'] = mission_metrics(run, route, errors)
+        out['mission'] = mission_metrics(run, route, errors, path)
         _, along, cross = errors
         out['after_transient'].update(
             cross_track_rms_m=rms(cross[late]), cross_track_max_m=float(np.abs(cross[late]).max()),

@@ -274,7 +274,8 @@ def capture_scenario(kind: str, distance: float, heading_deg: float,
                 'controller': robust_controller(gains)}
         floor = 0.0
     deadline = CAPTURE_BASE + distance / speed
-    data['duration'] = float(math.ceil(max(deadline + CAPTURE_MARGIN, floor)))
+    need = deadline + CAPTURE_MARGIN  # a route runs to its end (duration: auto), not beyond
+    data['duration'] = floor if need <= floor else float(math.ceil(need))
     data['name'] = _name('capture', kind, float(distance), int(heading_deg))
     data['initial_state'] = {'x': x, 'y': y, 'psi': psi, 'u': speed, 'v': 0.0, 'r': 0.0}
     return data, deadline

@@ -6,9 +6,11 @@ current towards +y:
 
 * ``line``: along +x, started 0.5 m to its side at U, 200 s;
 * ``circle``: radius U / 0.1 rad/s (a course rate of 0.1 rad/s), started on it, 300 s;
-* ``route``: ``scenarios/harbour_route.yaml`` in its local frame, its waypoints and turn
-  radius scaled by U / (the route's 1 m/s), so that it takes the same time (730 s) and
-  turns at the same course rate; started on the first waypoint at U.
+* ``route``: ``scenarios/harbour_route.yaml`` in its local frame, its waypoints, turn
+  radius and waypoint tolerance scaled by U / (the route's 1 m/s), so that it cruises for
+  the same time and turns at the same course rate; started on the first waypoint at U, to
+  its stop at the last waypoint (``duration: auto``) with a stop rate of at most half the
+  vessel's d22 / m22 (the planner's bound, ship_planner.route).
 
 Measured per run after ``AFTER`` s: the largest and the median distance to the
 time-parametrised reference, and to the path's geometry; the share of saturated steps. A
@@ -20,6 +22,7 @@ import math
 
 import numpy as np
 from ship_core.config import ConfigError
+from ship_planner.route import STOP_RATE
 from ship_sil.analysis.targets import path_distance, ROUTE_FILE, run_offline
 from ship_sil.scenario import load_scenario
 from ship_sil.vessels import library, load_vessel
@@ -32,14 +35,15 @@ COURSE_RATE = 0.1  # [rad/s] of the circle
 DURATION = {'line': 200.0, 'circle': 300.0}
 
 
-def route_path(speed: float) -> tuple:
-    """Return (path mapping, duration [s]) of the harbour route scaled to a speed [m/s]."""
-    base = load_scenario(str(ROUTE_FILE))
-    path = base.path
+def route_path(speed: float, stop_rate: float = STOP_RATE) -> tuple:
+    """Return (path mapping, duration 'auto') of the harbour route scaled to a speed [m/s]."""
+    path = load_scenario(str(ROUTE_FILE)).path
     k = speed / path.speed
     points = [[k * x, k * y] for x, y in path.route.points]
     return ({'kind': 'waypoints', 'frame': 'local', 'points': points, 'speed': speed,
-             'turn_radius': k * path.turn_radius}, base.duration)
+             'turn_radius': k * path.turn_radius,
+             'waypoint_tolerance': k * path.waypoint_tolerance,
+             'stop_rate': min(path.stop_rate, stop_rate)}, 'auto')
 
 
 def scenario(vessel: str, path: str, current: float) -> dict:
@@ -57,7 +61,8 @@ def scenario(vessel: str, path: str, current: float) -> dict:
         duration = DURATION['circle']
         start.update(x=radius, psi=math.pi / 2)
     elif path == 'route':
-        p, duration = route_path(u)
+        model = v.nominal_model()
+        p, duration = route_path(u, 0.5 * model.d22 / model.m22)
         start = None  # a route starts on its first waypoint along its first leg
     else:
         raise ValueError(f'unknown path {path!r}; use one of {", ".join(PATHS)}')
