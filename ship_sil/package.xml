@@ -29,6 +29,7 @@
   <exec_depend>python3-mcap</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-rosbags</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-websocket</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 

@@ -36,7 +36,7 @@ Fly-over turns. A waypoint whose ``turn`` is ``fly_over`` is passed straight thr
 route turns only after it, through D + delta to the side of D and then through -delta, two
 turns of the same sin^2 profile back to back (curvature and slope vanish where they join),
 with delta the root of a 1-D search that puts the end of the second turn on the outgoing
-leg (:class:`FlyOver`; delta = 56.0 deg for a 90 deg turn, rejoining the outgoing leg 4.39
+leg (:class:`FlyOver`; delta = 56.0 deg for a 90 deg turn, rejoining the outgoing leg 4.40
 turn radii after the waypoint). A fly-by turn passes the waypoint at a distance that grows
 with the deflection (0.50 turn radii at 90 deg, 1.2 at 120 deg, 12.7 at 170 deg): it must
 be within ``tolerance`` of the waypoint, or the route is refused; a fly-over turn passes
