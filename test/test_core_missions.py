@@ -40,13 +40,13 @@ def sampled(route, t_end=None, n=20001):
                                               (170, 127.0), (175, 267.0)])
 def test_a_fly_by_turn_passes_its_waypoint_farther_the_sharper_it_is(degrees, expected):
     turn = Turn(math.radians(degrees), 10.0)
-    miss = closest_approach(turn)
+    miss = closest_approach(math.radians(degrees), 10.0)
     assert abs(miss - expected) < 0.006 * expected, miss
     # Independently: the nearest of 20001 samples of the turn to the waypoint at (d, 0).
     sigmas = np.linspace(0.0, turn.length, 20001)
     xy = np.array([turn.position(s) for s in sigmas])
     assert abs(distance_to_track(xy, (turn.corner, 0.0)) - miss) < 1e-3
-    assert abs(closest_approach(Turn(math.radians(degrees), 5.0)) - miss / 2) < 1e-9
+    assert abs(closest_approach(math.radians(degrees), 5.0) - miss / 2) < 1e-9
 
 
 @pytest.mark.parametrize('degrees', [10.0, 45.0, 90.0, 135.0, 150.0, 170.0, 175.0, 180.0,

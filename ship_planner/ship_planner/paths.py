@@ -13,7 +13,7 @@ from typing import ClassVar
 from ship_core.config import ConfigError, finite_number, from_dict, param, to_dict, validate
 from ship_core.geodesy import datum_error, DEFAULT_DATUM, LocalFrame
 from ship_core.limits import MAX_SPEED
-from ship_planner.route import (DEFAULT_TOLERANCE, FLY_BY, FLY_OVER, FlyOver, round_down,
+from ship_planner.route import (DEFAULT_TOLERANCE, FLY_BY, FLY_OVER, fly_over_turn, round_down,
                                 round_up, Route, STOP_RATE, Turn, TURN_KINDS)
 from ship_planner.survey import lawnmower, SurveyNames
 
@@ -267,7 +267,7 @@ class Survey(_RoutePath):
         polygon = self._check_frame('area')
         # Each 90 deg turn: how much of the line before it and of the link after it it takes.
         if self.turn == FLY_OVER:
-            before, after = 0.0, FlyOver(math.pi / 2, self.turn_radius).rejoin
+            before, after = 0.0, fly_over_turn(math.pi / 2, self.turn_radius).rejoin
         else:
             before = after = Turn(math.pi / 2, self.turn_radius).corner
         points = lawnmower(polygon, self.spacing, self.line_heading, self.first_direction,

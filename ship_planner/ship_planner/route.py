@@ -62,6 +62,7 @@ Standard library only: this is the planner's numeric core.
 """
 
 from bisect import bisect_right
+from functools import lru_cache
 import math
 from typing import NamedTuple
 
@@ -204,8 +205,14 @@ def _minimise(f, lo: float, hi: float, samples: int = 64) -> tuple:
     return min((f(xs[i]), xs[i]), (fc, c), (fd, d))
 
 
-def closest_approach(turn: Turn) -> float:
-    """Return how near [m] a fly-by turn passes its waypoint (at (corner, 0) from its start)."""
+@lru_cache(maxsize=4096)
+def closest_approach(deflection: float, radius: float) -> float:
+    """Return how near [m] the fly-by Turn(deflection, radius) passes its waypoint.
+
+    The waypoint is at (corner, 0) from the turn's start. Computed once per pair (a survey
+    repeats the same turns).
+    """
+    turn = Turn(deflection, radius)
     d = turn.corner
 
     def distance(sigma):
@@ -255,6 +262,12 @@ class FlyOver:
         self.deflection, self.delta = deflection, side * delta
         self.rejoin = math.cos(size) * x + math.sin(size) * y
         self.parts = (Turn(deflection + self.delta, radius), Turn(-self.delta, radius))
+
+
+@lru_cache(maxsize=4096)
+def fly_over_turn(deflection: float, radius: float) -> FlyOver:
+    """Return the FlyOver through deflection [rad] at radius [m], built once per pair."""
+    return FlyOver(deflection, radius)
 
 
 class _Stop:
@@ -460,14 +473,14 @@ class Route:
             return None, 0.0
         names = self.names
         if self.kinds[k] == FLY_OVER:
-            return FlyOver(d, self.radius), 0.0
+            return fly_over_turn(d, self.radius), 0.0
         if abs(d) > math.radians(MAX_DEFLECTION_DEG):
             raise ConfigError(f'{where}: the route turns {math.degrees(abs(d)):.1f} deg at '
                               f'{names.waypoint(k)}; a fly-by turn of more than '
                               f'{MAX_DEFLECTION_DEG:g} deg doubles back: {names.fly_over(k)}, '
                               f'or {names.fix_turn}')
         turn = Turn(d, self.radius)
-        miss = closest_approach(turn)
+        miss = closest_approach(d, self.radius)
         if miss > self.tolerance * (1.0 + 1e-12):
             fix = round_down(self.radius * self.tolerance / miss)
             raise ConfigError(f'{where}: the fly-by turn at {names.waypoint(k)} '
