@@ -225,3 +225,18 @@ def test_a_survey_with_fly_over_turns_needs_a_spacing_for_them():
     ok = Survey(area=(0.0, 0.0, 200.0, 0.0, 200.0, 100.0, 0.0, 100.0), spacing=50.0,
                 turn='fly_over')
     assert ok.route.kinds[1] == 'fly_over' and max(ok.route.passing) == 0.0
+
+
+def test_a_campaign_over_a_routes_speed_ends_each_run_with_its_own_route(tmp_path):
+    """duration: auto of the base scenario file stays auto in every run of a campaign."""
+    import yaml
+    from ship_sil.campaign.spec import expand, load_spec
+    spec = tmp_path / 'spec.yaml'
+    spec.write_text(yaml.safe_dump({
+        'name': 'speeds', 'scenario': str(ROOT / 'scenarios' / 'harbour_route.yaml'),
+        'grid': {'path.speed': [0.8, 1.2]}, 'steady_after': 100}))
+    slow, fast = expand(load_spec(spec), tmp_path)
+    ends = [scenario_from_dict(run['scenario']).path.route.end for run in (slow, fast)]
+    assert [run['scenario']['duration'] for run in (slow, fast)] == \
+        [math.floor(end * 50 + 1e-9) / 50 for end in ends]
+    assert slow['scenario']['duration'] > 900.0 > fast['scenario']['duration']

@@ -143,17 +143,26 @@ def load_spec(path: Path) -> dict:
 
 
 def base_scenario(spec: dict, spec_dir: Path) -> dict:
-    """Return the spec's base scenario as plain data."""
-    from ship_sil.scenario import load_scenario, scenario_from_dict
+    """Return the spec's base scenario as plain data.
+
+    A route's ``duration: auto`` stays ``auto``, so that each run ends with its own route
+    (a run of another speed or radius stops at the last waypoint at another time).
+    """
+    from ship_sil.scenario import BUILTIN, load_scenario, load_yaml_file, scenario_from_dict
     s = spec['scenario']
     if not isinstance(s, (str, dict)) or not s:
         raise SpecError(f'scenario: expected a built-in name, a YAML file or a mapping of '
                         f'scenario keys, got {s!r}')
     if isinstance(s, dict):
-        return scenario_from_dict(s, 'scenario.').to_dict()
-    if s not in ('paper', 'paper_drag', 'paper_short') and not Path(s).is_absolute():
-        s = str(spec_dir / s)
-    return load_scenario(s).to_dict()
+        out, raw = scenario_from_dict(s, 'scenario.').to_dict(), s
+    else:
+        if s not in BUILTIN and not Path(s).is_absolute():
+            s = str(spec_dir / s)
+        out = load_scenario(s).to_dict()
+        raw = {} if s in BUILTIN else load_yaml_file(Path(s), 'scenario file')
+    if isinstance(raw, dict) and raw.get('duration') == 'auto':
+        out['duration'] = 'auto'
+    return out
 
 
 def expand(spec: dict, spec_dir: Path) -> list:
