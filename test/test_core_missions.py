@@ -170,7 +170,7 @@ def test_a_ship_never_near_its_route_reaches_no_waypoint():
     assert 'the last waypoint not reached' in line
 
 
-def test_waypoint_passes_take_the_first_time_within_the_tolerance_in_order():
+def test_waypoint_passes_are_reached_at_any_time_and_timed_in_order():
     t = np.arange(5.0)
     xy = np.array([[0, 9], [0, 4], [0, 1], [0, 3], [0, 8]], dtype=float)
     (p,) = waypoint_passes(t, xy, [(0.0, 0.0)], 5.0)
@@ -179,15 +179,17 @@ def test_waypoint_passes_take_the_first_time_within_the_tolerance_in_order():
     (q,) = waypoint_passes(t, xy, [(0.0, 0.0)], 0.5)
     assert not q['reached'] and q['reached_t_s'] is None and q['closest_m'] == 1.0
     # Out and back (a U-turn at (0, 10)): the last waypoint, (0, 2), passed on the way out
-    # at t = 2 counts only on the way back, after the turn's waypoint.
+    # at t = 2, is reached on the way back, after the turn's waypoint.
     t = np.arange(11.0)
     xy = np.column_stack([np.zeros(11), [0, 1, 2, 4, 6, 8, 10, 8, 6, 4, 2.5]])
     a, b, c = waypoint_passes(t, xy, [(0.0, 0.0), (0.0, 10.0), (0.0, 2.0)], 1.0)
     assert (a['reached_t_s'], b['reached_t_s'], c['reached_t_s']) == (0.0, 6.0, 10.0)
-    assert c['closest_m'] == 0.5 and c['closest_t_s'] == 10.0
-    # A missed waypoint: the next is looked for from its closest approach on.
-    a, b = waypoint_passes(t, xy, [(5.0, 8.0), (0.0, 2.0)], 1.0)
-    assert not a['reached'] and a['closest_t_s'] == 5.0 and b['reached_t_s'] == 10.0
+    assert c['closest_m'] == 0.0 and c['closest_t_s'] == 2.0  # over the whole track
+    # Out of order: the waypoint is still reached, at its first time.
+    a, b = waypoint_passes(t, xy, [(0.0, 10.0), (0.0, 1.0)], 0.5)
+    assert a['reached_t_s'] == 6.0 and b['reached'] and b['reached_t_s'] == 1.0
+    (m,) = waypoint_passes(t, xy, [(5.0, 8.0)], 1.0)
+    assert not m['reached'] and m['closest_t_s'] == 5.0 and m['closest_m'] == 5.0
 
 
 def test_survey_coverage_of_a_clean_run_and_of_one_that_skips_a_line():

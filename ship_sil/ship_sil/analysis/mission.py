@@ -5,9 +5,9 @@ ship_planner.route), so the legs and waypoints are the planner's.
 
 Reached, by the ship. A waypoint is reached when the ship's own recorded position (the
 plant's ground truth when the bag has it, else the odometry) came within the route's
-``waypoint_tolerance`` of it, the waypoints taken in their order (:func:`waypoint_passes`);
-its closest approach and the time of it are kept either way, and the time it was first
-within the tolerance. Leg k (waypoint k to k + 1) is completed when
+``waypoint_tolerance`` of it at any time; its closest approach and the time of it are kept
+either way, and the time it was reached, in the waypoints' order where the track allows
+(:func:`waypoint_passes`). Leg k (waypoint k to k + 1) is completed when
 its waypoint k + 1 was reached. What the reference did is kept beside it
 (``completed_by_reference``: the reference reached the leg's end within the run, what the
 planner reports on planner/status).
@@ -72,27 +72,29 @@ def track_errors(run, route) -> tuple:
 
 
 def waypoint_passes(t, xy, points, tolerance: float) -> list:
-    """Return, per waypoint in order, how near the track xy [(x, y)] at times t [s] came, and when.
+    """Return, per waypoint, how near the track xy [(x, y)] at times t [s] came, and when.
 
-    The waypoints are looked for in their order: each from the time the previous one was
-    reached (or, when it was missed, of its closest approach) on, so that a leg flown back
-    past a later waypoint (a U-turn) does not reach it early. Each entry: waypoint (from 1),
-    closest_m, closest_t_s (from that time on), reached (closest within tolerance),
-    reached_t_s (the first time within it, None when not reached).
+    Each entry: waypoint (from 1), closest_m and closest_t_s (over the whole track), reached
+    (the track came within tolerance of it, at any time), reached_t_s (when; None when not
+    reached). The time is that of the waypoints in their order where the track has one: the
+    first time within tolerance after the previous reached waypoint's, so that the outgoing
+    leg of a U-turn, which passes a later waypoint on the way out, reaches it on the way back;
+    else the first time within tolerance.
     """
     t, xy = np.asarray(t, dtype=float), np.asarray(xy, dtype=float).reshape(-1, 2)
-    out, first = [], 0
+    out, after = [], -math.inf
     for k, (wx, wy) in enumerate(points):
         row = {'waypoint': k + 1, 'closest_m': None, 'closest_t_s': None, 'reached': False,
                'reached_t_s': None}
-        d = np.hypot(xy[first:, 0] - wx, xy[first:, 1] - wy)
+        d = np.hypot(xy[:, 0] - wx, xy[:, 1] - wy)
         if len(d) and np.isfinite(d).any():
             i = int(np.nanargmin(d))
-            within = np.flatnonzero(d <= tolerance)
-            row.update(closest_m=float(d[i]), closest_t_s=float(t[first + i]),
-                       reached=bool(within.size),
-                       reached_t_s=float(t[first + within[0]]) if within.size else None)
-            first += int(within[0]) if within.size else i
+            within = t[d <= tolerance]
+            row.update(closest_m=float(d[i]), closest_t_s=float(t[i]), reached=bool(within.size))
+            if within.size:
+                later = within[within >= after]
+                row['reached_t_s'] = float(later[0] if later.size else within[0])
+                after = max(after, row['reached_t_s'])
         out.append(row)
     return out
 
