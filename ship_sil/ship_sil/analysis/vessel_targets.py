@@ -7,11 +7,12 @@ current towards +y:
 * ``line``: along +x, started 0.5 m to its side at U, 200 s;
 * ``circle``: radius U / 0.1 rad/s (a course rate of 0.1 rad/s), or ``TURN_LENGTHS``
   vessel lengths where that is larger, started on it, 300 s;
-* ``route``: ``scenarios/harbour_route.yaml`` in its local frame, its waypoints and turn
-  radius scaled by U / (the route's 1 m/s), so that it takes the same time (730 s) and
-  turns at the same course rate, or by more where the turn radius would be below
-  ``TURN_LENGTHS`` lengths (its duration then grows with the scale); started on the first
-  waypoint at U.
+* ``route``: ``scenarios/harbour_route.yaml`` in its local frame, its waypoints, turn
+  radius and waypoint tolerance scaled by U / (the route's 1 m/s), so that it cruises for
+  the same time and turns at the same course rate, or by more where the turn radius would
+  be below ``TURN_LENGTHS`` lengths; started on the first waypoint at U, to its stop at the
+  last waypoint (``duration: auto``) with a stop rate of at most half the vessel's
+  d22 / m22 (the planner's bound, ship_planner.route).
 
 ``TURN_LENGTHS`` = 5: twice the radius of a hard-over turn that IMO's manoeuvring standard
 (MSC.137(76): tactical diameter at most 5 lengths) allows, so that a tracked turn leaves the
@@ -32,6 +33,7 @@ import numpy as np
 from scipy.optimize import fsolve
 from ship_core.config import ConfigError
 from ship_core.manoeuvring import hull_accelerations
+from ship_planner.route import STOP_RATE
 from ship_sil.analysis.targets import path_distance, ROUTE_FILE, run_offline
 from ship_sil.scenario import load_scenario
 from ship_sil.vessels import library, load_vessel
@@ -45,19 +47,19 @@ TURN_LENGTHS = 5.0  # smallest turning radius of the targets, in vessel lengths
 DURATION = {'line': 200.0, 'circle': 300.0}
 
 
-def route_path(speed: float, length: float = 0.0) -> tuple:
-    """Return (path mapping, duration [s]) of the harbour route scaled to a vessel.
+def route_path(speed: float, length: float = 0.0, stop_rate: float = STOP_RATE) -> tuple:
+    """Return (path mapping, duration 'auto') of the harbour route scaled to a vessel.
 
     Scaled by speed / the route's speed, or by more where its turn radius would be below
-    TURN_LENGTHS x length [m]; the duration grows by what the scale adds to the distance.
+    TURN_LENGTHS x length [m]; its stop rate at most stop_rate [1/s].
     """
-    base = load_scenario(str(ROUTE_FILE))
-    path = base.path
-    k_speed = speed / path.speed
-    k = max(k_speed, TURN_LENGTHS * length / path.turn_radius)
+    path = load_scenario(str(ROUTE_FILE)).path
+    k = max(speed / path.speed, TURN_LENGTHS * length / path.turn_radius)
     points = [[k * x, k * y] for x, y in path.route.points]
     return ({'kind': 'waypoints', 'frame': 'local', 'points': points, 'speed': speed,
-             'turn_radius': k * path.turn_radius}, math.ceil(base.duration * k / k_speed))
+             'turn_radius': k * path.turn_radius,
+             'waypoint_tolerance': k * path.waypoint_tolerance,
+             'stop_rate': min(path.stop_rate, stop_rate)}, 'auto')
 
 
 def scenario(vessel: str, path: str, current: float) -> dict:
@@ -75,7 +77,8 @@ def scenario(vessel: str, path: str, current: float) -> dict:
         duration = DURATION['circle']
         start.update(x=radius, psi=math.pi / 2)
     elif path == 'route':
-        p, duration = route_path(u, v.length)
+        model = v.nominal_model()
+        p, duration = route_path(u, v.length, 0.5 * model.d22 / model.m22)
         start = None  # a route starts on its first waypoint along its first leg
     else:
         raise ValueError(f'unknown path {path!r}; use one of {", ".join(PATHS)}')
