@@ -215,3 +215,69 @@ def test_bad_controller_options_are_one_line(args, message, tmp_path):
     assert proc.returncode == 2, proc.stderr
     assert proc.stderr.strip().count('\n') == 0 and message in proc.stderr, proc.stderr
     assert not (tmp_path / 'bag').exists()
+
+
+def _failure_line(proc) -> str:
+    """Return run_sil's line that says why the run failed."""
+    return next((ln for ln in proc.stderr.splitlines() if ln.startswith('run_sil: ') and (
+        'stopping the other nodes' in ln or 'broke the contract' in ln)), '')
+
+
+@pytest.mark.parametrize('command, message', [
+    # a BEST_EFFORT publisher: the plant never matches it
+    (faulty(command_reliability='best_effort'),
+     'the controller: /ship/faulty_controller: its publisher on /ship/cmd_wrench is '
+     'BEST_EFFORT: the plant and the recorder subscribe RELIABLE'),
+    # started without -r __ns:={namespace}: its topics are elsewhere
+    (FAULTY.replace(' -r __ns:={namespace}', '') + ' -p nan_every:=0 -p twice_every:=0',
+     'the controller: no controller on /ship/odom, /ship/reference, /ship/cmd_wrench '
+     '(namespace /ship searched); /faulty_controller has /cmd_wrench, /odom, /reference '
+     "instead: start it in the run's namespace"),
+    # no parameter services: the handshake cannot ask it
+    (faulty(parameter_services='false'),
+     'the controller: /ship/faulty_controller has no /ship/faulty_controller/get_parameters '
+     'service'),
+    # still loading when the nodes give up
+    (faulty(start_delay=30.0), 'the controller: no controller on /ship/odom, /ship/reference, '
+     '/ship/cmd_wrench yet (namespace /ship searched'),
+])
+def test_a_controller_that_cannot_start_is_told_why_in_one_line(command, message, tmp_path):
+    """The start-up fails (exit 1) with a line that says what is wrong with the controller."""
+    proc = run_sil('--duration', 5, '--controller', command, '--controller-timeout', 8,
+                   '--out', tmp_path / 'bag', check=False, timeout=180)
+    line = _failure_line(proc)
+    assert proc.returncode == 1 and message in line, (proc.returncode, proc.stderr[-3000:])
+    assert 'start-up failed' in line and 'Traceback' not in proc.stderr
+    assert 'run_sil: waiting for the controller: ' in proc.stderr  # said while it waited
+
+
+def test_a_slow_controller_is_waited_for_with_controller_timeout(tmp_path):
+    """A controller that takes 12 s to create its node runs with --controller-timeout 40."""
+    proc = run_sil('--duration', 4, '--controller', faulty(start_delay=12.0),
+                   '--controller-timeout', 40, '--out', tmp_path / 'bag', timeout=240)
+    assert 'run_sil: waiting for the controller: no controller on /ship/odom' in proc.stderr
+    assert '200 received by the plant' in proc.stdout
+
+
+def test_a_shallow_reference_history_is_named_when_the_run_stalls(tmp_path):
+    """KEEP_LAST 10 on reference: the stall says what the graph cannot show.
+
+    The references of the first samples are gone (the planner runs 50 ahead), this
+    controller never answers, and the stall says why it may be.
+    """
+    proc = run_sil('--duration', 4, '--controller', faulty(reference_depth=10), '--out',
+                   tmp_path / 'bag', check=False, timeout=180)
+    line = _failure_line(proc)
+    assert proc.returncode == 1 and 'the run stalled' in line, proc.stderr[-2000:]
+    assert 'the controller: it matched odom, reference and cmd_wrench and stopped answering: ' \
+        'if its subscription to reference is KEEP_LAST with a depth below 100' in line
+
+
+def test_a_controller_that_also_answers_on_a_timer_exits_3(tmp_path):
+    """A 200 Hz timer republishing the newest command, also after the last sample."""
+    proc = run_sil('--duration', 4, '--controller', faulty(timer_rate=200.0), '--out',
+                   tmp_path / 'bag', check=False, timeout=180)
+    line = _failure_line(proc)
+    assert proc.returncode == 3, (proc.returncode, proc.stdout[-2000:], proc.stderr[-2000:])
+    assert line.startswith('run_sil: the controller broke the contract')
+    assert 'commands stale' in line or 'commands recorded that the plant never took' in line

@@ -17,3 +17,13 @@
     exit_at: -1
     # publish zero commands on a timer of its own (10 Hz) until the first odometry
     early: false
+    # also publish the newest command again at this rate [Hz], all run long (0: not)
+    timer_rate: 0.0
+    # reliability of the cmd_wrench publisher: reliable or best_effort
+    command_reliability: reliable
+    # KEEP_LAST depth of the reference subscription (0: KEEP_ALL)
+    reference_depth: 0
+    # seconds of wall time to wait before creating the node (read from -p on the command line)
+    start_delay: 0.0
+    # create the node with its standard parameter services (read from -p on the command line)
+    parameter_services: true

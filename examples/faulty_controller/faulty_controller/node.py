@@ -11,7 +11,17 @@ contract in the ways its parameters ask for, counting on the step index k = stam
 * ``skip_at`` K: sample K is never answered (in lockstep the run then stops there);
 * ``exit_at`` K: the process exits with code 3 on sample K (a crash);
 * ``early``: zero commands on a timer of its own until the first odometry (a "safe" default
-  that the contract does not allow: the plant has not sent a sample yet).
+  that the contract does not allow: the plant has not sent a sample yet);
+* ``timer_rate`` R: also publish its newest command again on a timer of its own at R Hz,
+  the whole run long and after its end;
+* ``command_reliability`` best_effort: a BEST_EFFORT publisher of cmd_wrench;
+* ``reference_depth`` N: subscribe reference with KEEP_LAST N instead of KEEP_ALL;
+* ``start_delay`` S: wait S seconds of wall time before creating the node (a controller
+  that loads a model first);
+* ``parameter_services`` false: create the node without its standard parameter services.
+
+The last two are read from the command line before the node exists (``-p name:=value``
+after ``--ros-args``, as the others).
 
 0 (or -1 for the two steps) turns a fault off. What the SIL reports of each is in
 docs/controller_interface.md, section "What happens when a controller breaks the rule".
@@ -43,6 +53,13 @@ PARAMETERS = {
     'exit_at': (-1, 'exit with code 3 on this sample'),
     'early': (False, 'publish zero commands on a timer of its own (10 Hz, stamped with the '
               'node clock) until the first odometry'),
+    'timer_rate': (0.0, 'also publish the newest command again at this rate [Hz], all run '
+                   'long'),
+    'command_reliability': ('reliable', 'reliability of the cmd_wrench publisher: reliable '
+                            'or best_effort'),
+    'reference_depth': (0, 'KEEP_LAST depth of the reference subscription (0: KEEP_ALL)'),
+    'start_delay': (0.0, 'seconds of wall time to wait before creating the node'),
+    'parameter_services': (True, 'create the node with its standard parameter services'),
 }
 QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                  durability=DurabilityPolicy.VOLATILE)
@@ -55,20 +72,33 @@ def stamp_ns(stamp) -> int:
 class FaultyController(Node):
     """Answers odometry with the feedforward, and the faults of its parameters."""
 
-    def __init__(self):
-        super().__init__('faulty_controller')
+    def __init__(self, parameter_services: bool = True):
+        super().__init__('faulty_controller', start_parameter_services=parameter_services)
         for name, (default, doc) in PARAMETERS.items():
             value = self.declare_parameter(name, default,
                                            ParameterDescriptor(description=doc)).value
             setattr(self, name, value)
         self.refs = {}  # stamp ns -> (tau_u, tau_r)
         self.waiting = {}  # stamp ns -> odometry waiting for its reference
-        self.pub = self.create_publisher(WrenchStamped, 'cmd_wrench', QOS)
-        self.create_subscription(ReferenceState, 'reference', self.on_reference, QOS)
+        pub_qos = QOS if self.command_reliability != 'best_effort' else QoSProfile(
+            history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.pub = self.create_publisher(WrenchStamped, 'cmd_wrench', pub_qos)
+        ref_qos = QOS if self.reference_depth <= 0 else QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=self.reference_depth,
+            reliability=ReliabilityPolicy.RELIABLE)
+        self.create_subscription(ReferenceState, 'reference', self.on_reference, ref_qos)
+        self.last_cmd = None
+        if self.timer_rate > 0.0:  # a steady-clock timer: it runs on after the last sample
+            self.create_timer(1.0 / self.timer_rate, self.on_repeat,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_subscription(Odometry, 'odom', self.on_odom, QOS)
         # (a steady-clock timer: on sim time no clock runs before the plant's first sample)
         self.timer = self.create_timer(0.1, self.on_timer, clock=Clock(
             clock_type=ClockType.STEADY_TIME)) if self.early else None
+
+    def on_repeat(self) -> None:
+        if self.last_cmd is not None:
+            self.pub.publish(self.last_cmd)
 
     def on_timer(self) -> None:
         cmd = WrenchStamped()
@@ -112,13 +142,25 @@ class FaultyController(Node):
         cmd.wrench.force.x = tau_u
         cmd.wrench.torque.z = tau_r
         self.pub.publish(cmd)
+        self.last_cmd = cmd
         if self.every(self.twice_every, k):
             self.pub.publish(cmd)
 
 
+def _early_parameter(args, name: str, default):
+    """Return a -p name:=value of the command line, read before the node exists."""
+    for a in args or []:
+        if a.startswith(f'{name}:='):
+            value = a.split(':=', 1)[1]
+            return value.lower() == 'true' if isinstance(default, bool) else type(default)(value)
+    return default
+
+
 def main(args=None) -> int:
+    args = sys.argv if args is None else args
+    time.sleep(_early_parameter(args, 'start_delay', 0.0))
     rclpy.init(args=args)
-    node = FaultyController()
+    node = FaultyController(_early_parameter(args, 'parameter_services', True))
     code = 0
     try:
         rclpy.spin(node)

@@ -29,8 +29,12 @@ LOG_LEVELS = ('debug', 'info', 'warn', 'error', 'fatal')
 RECORDER_SILENCE = 10.0
 #: A lockstep or realtime run whose sim time has not moved for this long fails [s].
 STALL_WINDOW = 20.0
-#: The same before the first sample: longer than the plant's start-up timeout (20 s).
-STARTUP_WINDOW = 30.0
+#: How long the nodes' start-up gates wait by default (their startup_timeout) [s].
+STARTUP_TIMEOUT = 20.0
+#: Before the first sample the stall window is the start-up timeout plus this [s].
+STARTUP_MARGIN = 10.0
+#: With a foreign controller, what is wrong is said after this long at start-up [s].
+CONTROLLER_PATIENCE = 3.0
 
 
 class UsageError(Exception):
@@ -67,6 +71,11 @@ def parse_args(argv):
                         'another project that keeps the contract of '
                         'docs/controller_interface.md; it may use the placeholders: '
                         + placeholder_help().replace('%', '%%'))
+    p.add_argument('--controller-timeout', type=float, default=STARTUP_TIMEOUT, metavar='S',
+                   help='how long the nodes wait at start-up for the controller to match '
+                        'them (default %(default)g s; longer for a controller that loads a '
+                        'model first); with --controller CMD, run_sil says meanwhile what it '
+                        'waits for')
     p.add_argument('--vessel-timeout', type=float, default=30.0, metavar='S',
                    help='external vessel: how long to wait for its odometry (default 30 s)')
     p.add_argument('--in-process', action='store_true',
@@ -118,6 +127,9 @@ def resolve(args):
     if args.in_process and (args.realtime or args.plant != 'sim' or args.controller != 'paper'):
         raise UsageError("--in-process: runs the project's nodes in lockstep only; drop "
                          '--realtime, --plant and --controller, or drop --in-process')
+    if not (math.isfinite(args.controller_timeout) and args.controller_timeout > 0):
+        raise UsageError(f'--controller-timeout: must be a positive number of seconds, got '
+                         f'{args.controller_timeout:g}')
     if not (math.isfinite(args.vessel_timeout) and args.vessel_timeout > 0):
         raise UsageError(f'--vessel-timeout: must be a positive number of seconds, got '
                          f'{args.vessel_timeout:g}')
@@ -301,7 +313,8 @@ def run(args) -> int:
         args.profile.mkdir(parents=True, exist_ok=True)
         profile_dir = str(args.profile.resolve())
     for node_params in params.values():  # how each node is spun (ship_ros_common.runner)
-        node_params.update(executor=args.executor, profile_dir=profile_dir)
+        node_params.update(executor=args.executor, profile_dir=profile_dir,
+                           startup_timeout=args.controller_timeout)
     run_name = bag.name if bag else f'norecord_{os.getpid()}'
     log_dir = args.log_dir.resolve() if args.log_dir else ROOT / 'log' / 'runs' / run_name
     sil = SilRun(params, env, args.namespace, log_dir, args.log_level,
@@ -322,7 +335,11 @@ def run(args) -> int:
               f'({args.foxglove_rate:g} messages/s per topic; docs/live_view.md)', flush=True)
     t0 = time.monotonic()
     code, wall = 0, 0.0
+    watch, said = None, None
     try:
+        if 'controller' in command:  # a foreign controller: say what is wrong with it
+            from ship_sil.run.graph_watch import GraphWatch
+            watch = GraphWatch(env, args.namespace)
         sil.start()
         t_start = time.monotonic()
         last_print, last_t, last_change = 0.0, -1.0, time.monotonic()
@@ -332,8 +349,16 @@ def run(args) -> int:
             t = sil.progress.get('t', 0.0)
             if t != last_t:
                 last_t, last_change = t, now
+            if watch is not None and not sil.progress.get('last') and \
+                    now - t0 > CONTROLLER_PATIENCE:
+                problems = watch.problems()
+                if problems and problems != said:
+                    said = problems
+                    print(f'run_sil: waiting for the controller: {"; ".join(problems)}',
+                          file=sys.stderr, flush=True)
             if bag is not None:
-                check_liveness(sil, mode, t, now - last_change, now)
+                check_liveness(sil, mode, t, now - last_change, now,
+                               args.controller_timeout + STARTUP_MARGIN)
             if tty:
                 sys.stdout.write('\r' + _progress_line(sil.progress, scenario.duration,
                                                        now - t_start))
@@ -343,7 +368,15 @@ def run(args) -> int:
                 print(_progress_line(sil.progress, scenario.duration, now - t_start), flush=True)
         wall = time.monotonic() - t_start
     except RunFailed as exc:
-        print(f'\nrun_sil: {exc}; stopping the other nodes', file=sys.stderr, flush=True)
+        problems = []  # what the graph shows wrong with a foreign controller (not a crash)
+        if watch is not None and not str(exc).startswith('controller (pid'):
+            problems = watch.contract_problems() if sil.progress.get('last') else \
+                watch.problems()
+            if not problems and sil.progress.get('last') and 'stopped answering' in str(exc):
+                from ship_sil.run.controller_check import STALL_HINT
+                problems = [STALL_HINT]
+        why = f'the controller: {"; ".join(problems)} ({exc})' if problems else f'{exc}'
+        print(f'\nrun_sil: {why}; stopping the other nodes', file=sys.stderr, flush=True)
         code = 1
     except KeyboardInterrupt:
         code = 130
@@ -353,6 +386,8 @@ def run(args) -> int:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # let the shut-down finish
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         killed = sil.stop()
+        if watch is not None:
+            watch.stop()
         tmp.cleanup()
     if killed:
         print(f'run_sil: {", ".join(killed)} did not stop within {STOP_TIMEOUT:g} s of SIGINT; '
@@ -379,7 +414,8 @@ def run(args) -> int:
     if missing:
         print(f'run_sil: the run lost data: {missing}', file=sys.stderr)
         return 1
-    broken = contract_faults(reports, extra_commands(final.get('final'), reports, mode))
+    broken = contract_faults(reports, extra_commands(final.get('final'), reports, mode),
+                             watch.contract_problems() if watch is not None else [])
     if broken:
         print(f'run_sil: the controller broke the contract (docs/controller_interface.md): '
               f'{broken}', file=sys.stderr)
@@ -404,14 +440,15 @@ def extra_commands(counts, reports, mode: str) -> int:
     return max(0, counts[topic] - received)
 
 
-def contract_faults(reports, extra: int = 0) -> str:
+def contract_faults(reports, extra: int = 0, endpoints=()) -> str:
     """Return the commands the simulated plant rejected or ignored ('' for none): exit 3.
 
     A command that is not finite or beyond MAX_EFFORT (rejected: zero thrust applied) or is
     stamped for another step or sent before sample 0 (stale: ignored) breaks the controller
     contract, and so do commands recorded that the plant never took (extra:
-    :func:`extra_commands`). Late commands and timeouts of a realtime run are reported, not
-    counted here: a loaded machine makes them too.
+    :func:`extra_commands`), and so does a foreign controller's endpoint that the graph showed
+    wrong (endpoints: ship_sil.run.controller_check.diagnose). Late commands and timeouts of
+    a realtime run are reported, not counted here: a loaded machine makes them too.
     """
     from ship_plant.plant_node import FAULT_MEANING
     faults = reports.get('faults', {})
@@ -420,10 +457,11 @@ def contract_faults(reports, extra: int = 0) -> str:
     if extra:
         said.append(f'{extra} commands recorded that the plant never took (stale: sent before '
                     f'sample 0 or after the last sample was answered; answer each sample once)')
-    return '; '.join(said)
+    return '; '.join([*said, *endpoints])
 
 
-def check_liveness(sil, mode: str, t: float, unchanged: float, now: float) -> None:
+def check_liveness(sil, mode: str, t: float, unchanged: float, now: float,
+                   startup_window: float = STARTUP_TIMEOUT + STARTUP_MARGIN) -> None:
     """Raise RunFailed when the recorder went silent or the run stopped moving.
 
     The recorder reports twice a second whatever happens, so a silence of RECORDER_SILENCE
@@ -435,8 +473,9 @@ def check_liveness(sil, mode: str, t: float, unchanged: float, now: float) -> No
         name = IN_PROCESS if sil.in_process else 'recorder'
         raise RunFailed(f'the {name} stopped reporting{sil.process_state(name)}: nothing for '
                         f'{now - sil.last_report:.0f} s (last at t = {t:.2f} s)')
-    # Before sample 0 the plant's own start-up timeout (20 s) names what it waits for.
-    window = STALL_WINDOW if sil.progress.get('last') else STARTUP_WINDOW
+    # Before sample 0 the plant's own start-up timeout (startup_window less a margin) names
+    # what it waits for.
+    window = STALL_WINDOW if sil.progress.get('last') else startup_window
     if unchanged > window and mode != 'external':
         raise RunFailed(f'the run stalled at t = {t:.2f} s (no progress for {window:g} s): '
                         f'{sil.stalled_node()}')
