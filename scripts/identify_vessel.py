@@ -1,0 +1,144 @@
+#!/usr/bin/env python3
+"""Identify a library vessel's hull from open-loop trials; validate it; write a vessel file.
+
+python scripts/identify_vessel.py [--vessel NAME] [--structure paper|coupled|nonlinear]
+    [--position-noise M] [--heading-noise DEG] [--velocity-noise M/S] [--current M/S,DEG]
+    [--window S] [--span S] [--iv N] [--seed N] [--out FILE]
+
+The standard trial set (ship_sil/ship_sil/analysis/trial_runs.py: speed steps, zig-zags
+10/10 and 20/20 to both sides, turning circles to both sides, a pull-out) is sailed open
+loop through the plant core against the vessel, each manoeuvre run by the trial machine
+(ship_core/ship_core/trials.py); the model is fitted on the speed steps, both 10/10
+zig-zags and the 20/20 zig-zag to port (ship_sil/ship_sil/analysis/identify.py), and
+validated by simulation on the held-out 20/20 zig-zag to starboard, both turning circles
+and the pull-out. It prints the true and fitted coefficients, the coefficients the trial
+set does not determine, the validation errors, and writes the fitted model as a vessel
+file (the vessel's own limits, thrusters and gains; the hull fitted). A measurement: it
+exits 0 whatever the numbers, 1 when the fitted coefficients are not a valid hull, 2 for a
+bad option (one line).
+"""
+
+import argparse
+from pathlib import Path
+import sys
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _env  # noqa: E402
+
+PROG = 'identify_vessel.py'
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        print(f'{PROG}: {message}', file=sys.stderr)
+        sys.exit(2)
+
+
+def _pair(text: str) -> tuple:
+    try:
+        speed, direction = (float(a) for a in text.split(','))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected SPEED,DIRECTION (m/s, deg), got '
+                                         f'{text!r}') from None
+    if not (0.0 <= speed <= 10.0) or direction != direction:
+        raise argparse.ArgumentTypeError(f'the speed must be 0 to 10 m/s, got {text!r}')
+    return speed, direction
+
+
+def _non_negative(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected a number, got {text!r}') from None
+    if not value >= 0.0 or value == float('inf'):
+        raise argparse.ArgumentTypeError(f'expected a finite number >= 0, got {text!r}')
+    return value
+
+
+def _positive(text: str) -> float:
+    value = _non_negative(text)
+    if value == 0.0:
+        raise argparse.ArgumentTypeError(f'expected a number > 0, got {text!r}')
+    return value
+
+
+def parse(argv):
+    """Return the options (exit 2 with one line for a bad one)."""
+    p = _Parser(prog=PROG, description=__doc__.splitlines()[0])
+    p.add_argument('--vessel', default='paper', help='a vessel of the library (default paper)')
+    p.add_argument('--structure', choices=('paper', 'coupled', 'nonlinear'),
+                   help='the coefficients fitted (default: paper for a vessel of the '
+                        "paper's form, coupled and the cross-flow drag coefficient cd for a "
+                        'vessel with a cross-flow geometry, else nonlinear)')
+    p.add_argument('--position-noise', type=_non_negative, default=0.0, metavar='M',
+                   help='standard deviation of the odometry position noise [m]')
+    p.add_argument('--heading-noise', type=_non_negative, default=0.0, metavar='DEG',
+                   help='standard deviation of the heading noise [deg]')
+    p.add_argument('--velocity-noise', type=_non_negative, default=0.0, metavar='M/S',
+                   help='standard deviation of the velocity noise [m/s] (the yaw rate: '
+                        'this in rad/s over the length)')
+    p.add_argument('--current', type=_pair, default=(0.0, 0.0), metavar='M/S,DEG',
+                   help='a constant current the fit is not told (speed, direction it flows '
+                        'towards from +x)')
+    p.add_argument('--window', type=_positive, default=None, metavar='S',
+                   help='the Savitzky-Golay filter length [s] (default 1, 2 with noise)')
+    p.add_argument('--span', type=_non_negative, default=None, metavar='S',
+                   help='the integral of the equations [s] (default 4, 8 with noise; 0: the '
+                        'equations at the samples, with the filtered accelerations)')
+    p.add_argument('--iv', type=int, default=None, metavar='N',
+                   help='instrumental-variable iterations (default 0, 3 with noise)')
+    p.add_argument('--seed', type=int, default=0, help='seed of the noise (default 0)')
+    p.add_argument('--out', type=Path, default=None, metavar='FILE',
+                   help='the vessel file written (default <vessel>_identified.yaml)')
+    args = p.parse_args(argv)
+    noisy = args.position_noise or args.heading_noise or args.velocity_noise
+    for name, quiet, loud in (('window', 1.0, 2.0), ('span', 4.0, 8.0), ('iv', 0, 3)):
+        if getattr(args, name) is None:
+            setattr(args, name, loud if noisy else quiet)
+    if args.iv < 0 or args.iv > 20:
+        p.error(f'--iv: expected 0 to 20 iterations, got {args.iv}')
+    if args.out is not None and args.out.suffix not in ('.yaml', '.yml'):
+        p.error(f'--out: expected a .yaml file, got {str(args.out)!r}')
+    return args
+
+
+def main(argv) -> int:
+    """Sail the trials, fit, validate, print and write the vessel file."""
+    args = parse(argv)
+    import math
+    from ship_core.config import ConfigError
+    from ship_sil.analysis import identify_report as report
+    from ship_sil.analysis.identify import FitError
+    from ship_sil.vessels import library, load_vessel
+    if args.vessel not in library():
+        print(f'{PROG}: --vessel: {args.vessel!r} is not a vessel of the library (one of '
+              f'{", ".join(library())})', file=sys.stderr)
+        return 2
+    vessel = load_vessel(args.vessel)
+    out = args.out or Path(f'{args.vessel}_identified.yaml')
+    try:
+        result = report.identify(
+            vessel, structure=args.structure, position_noise=args.position_noise,
+            heading_noise=math.radians(args.heading_noise),
+            velocity_noise=args.velocity_noise,
+            current=(args.current[0], math.radians(args.current[1])), window=args.window,
+            span=args.span or None, iv=args.iv, seed=args.seed)
+    except FitError as exc:  # a measurement that failed: not a bad option
+        print(f'{PROG}: {exc}', file=sys.stderr)
+        return 1
+    except ConfigError as exc:
+        print(f'{PROG}: {exc}', file=sys.stderr)
+        return 2
+    print(report.table(result))
+    try:
+        path = report.write_vessel(result, out)
+    except OSError as exc:
+        print(f'{PROG}: --out: cannot write {out} ({exc.strerror})', file=sys.stderr)
+        return 2
+    print(f'{PROG}: wrote {path}')
+    return 0
+
+
+if __name__ == '__main__':
+    _env.ensure()
+    sys.exit(main(sys.argv[1:]))

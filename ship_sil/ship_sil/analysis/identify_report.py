@@ -1,0 +1,194 @@
+"""Identify a library vessel from its SIL trials: the fit, its validation, a table, a file.
+
+What ``scripts/identify_vessel.py`` runs: the standard trial set of
+:mod:`ship_sil.analysis.trial_runs` against the vessel (with odometry noise and an unknown
+current if asked), :func:`ship_sil.analysis.identify.fit` on :data:`trial_runs.FIT_SET`,
+the held-out manoeuvres simulated with the fitted model and compared
+(:func:`ship_sil.analysis.identify.compare`), and the fitted model written as a vessel file.
+"""
+
+from dataclasses import dataclass, fields
+import math
+from pathlib import Path
+
+from ship_core.manoeuvring import ManoeuvringModel
+from ship_sil.analysis import identify as idf
+from ship_sil.analysis import trial_runs as tr
+
+
+@dataclass
+class Result:
+    """An identification of a vessel: the fit, the truth, the validation."""
+
+    vessel: object
+    fit: idf.Fit
+    truth: dict  # name -> true value of each fitted coefficient
+    current: tuple  # the true (Vx, Vy) [m/s]
+    validation: dict  # held-out manoeuvre name -> identify.compare errors
+    options: dict
+
+
+def _true(vessel, name: str) -> float:
+    return vessel.hull.cross_flow.cd if name == 'cd' else float(getattr(vessel.hull, name))
+
+
+def default_structure(vessel) -> str:
+    """Return the structure fitted by default: paper, nonlinear, or coupled with cross-flow.
+
+    With a cross-flow geometry the nonlinear terms are left out: the cross-flow drag is
+    nearly a combination of them, and together they are not identifiable.
+    """
+    if vessel.hull.is_paper_form:
+        return 'paper'
+    return 'coupled' if vessel.hull.cross_flow.active else 'nonlinear'
+
+
+def identify(vessel, structure=None, position_noise=0.0, heading_noise=0.0,
+             velocity_noise=0.0, current=(0.0, 0.0), window=2.0, span=8.0, iv=3,
+             seed=0) -> Result:
+    """Sail the trial set, fit on the fit set, validate on the rest; return a Result.
+
+    heading_noise [rad]; current (speed [m/s], direction [rad]); span None: the equations at
+    the samples. The yaw-rate noise is velocity_noise over the vessel's length.
+    """
+    cross = vessel.hull.cross_flow if vessel.hull.cross_flow.active else None
+    if structure is None:
+        structure = default_structure(vessel)
+    names = idf.STRUCTURES[structure] + (('cd',) if cross is not None else ())
+    noise = tr.Noise(position_noise, heading_noise, velocity_noise,
+                     velocity_noise / vessel.length)
+    runs = tr.sail_set(vessel, noise, current, seed)
+    fitted = idf.fit([runs[k][0] for k in tr.FIT_SET], names, window=window, span=span,
+                     iv=iv, current=True, cross_flow=cross)
+    validation = {}
+    for name in tr.STANDARD:
+        if name in tr.FIT_SET:
+            continue
+        rec = runs[name][0]
+        rt = idf.rates(rec, window)
+        # from the end of the approach: where the manoeuvre's moment is first applied (an
+        # open-loop simulation of a straight approach tells nothing, and on a directionally
+        # unstable hull, CyberShip II's, it only grows the smallest difference)
+        phases = [p for p in runs[name][1].phases(0) if p.phase != 'approach']
+        start, first = idf.first_state(rec, window, phases[0].start)
+        sim = idf.simulate(fitted.model, rec, fitted.current, first, start)
+        smooth = idf.Recording(rec.name, rec.t, rec.x, rec.y, rec.psi, rt.u, rt.v, rt.r,
+                               rec.tau_u, rec.tau_r, rec.tau_v)
+        validation[name] = idf.compare(smooth, sim, start)
+    speed, direction = current
+    return Result(vessel, fitted, {k: _true(vessel, k) for k in names},
+                  (speed * math.cos(direction), speed * math.sin(direction)), validation,
+                  {'structure': structure, 'position_noise': position_noise,
+                   'heading_noise': heading_noise, 'velocity_noise': velocity_noise,
+                   'current': current, 'window': window, 'span': span, 'iv': iv,
+                   'seed': seed})
+
+
+def _form(options: dict) -> str:
+    span = options['span']
+    return f'integrated over {span:g} s' if span else 'at the samples'
+
+
+def errors(result: Result) -> dict:
+    """Return {coefficient: relative error of the fit} (nan where the true value is 0)."""
+    out = {}
+    for k, true in result.truth.items():
+        val = result.fit.values[k]
+        out[k] = (val - true) / abs(true) if true else math.nan
+    return out
+
+
+def table(result: Result) -> str:
+    """Return the printout: coefficients, current, identifiability, validation."""
+    f, o = result.fit, result.options
+    lines = [f'{result.vessel.name}: {o["structure"]} structure fitted on '
+             f'{", ".join(f.recordings)} ({f.samples} equations per line; filter '
+             f'{o["window"]:g} s, {_form(o)}, '
+             f'{o["iv"]} IV iterations)',
+             f'noise: position {o["position_noise"]:g} m, heading '
+             f'{math.degrees(o["heading_noise"]):g} deg, velocity {o["velocity_noise"]:g} m/s',
+             f'{"coefficient":>12} {"true":>12} {"fitted":>12} {"error":>9} '
+             f'{"std err":>10} {"VIF":>9}']
+    err = errors(result)
+    for k in f.names:
+        e = f'{100 * err[k]:+8.2f}%' if math.isfinite(err[k]) else \
+            f'{f.values[k] - result.truth[k]:+9.3g}'
+        lines.append(f'{k:>12} {result.truth[k]:12.5g} {f.values[k]:12.5g} {e:>9} '
+                     f'{f.stderr[k]:10.3g} {f.vif[k]:9.3g}')
+    lines.append(f'{"current":>12} ({result.current[0]:.4f}, {result.current[1]:.4f}) m/s, '
+                 f'fitted ({f.current[0]:.4f}, {f.current[1]:.4f}) +- '
+                 f'({f.current_stderr[0]:.2g}, {f.current_stderr[1]:.2g})')
+    lines.append('fit R^2 (surge, sway, yaw): ' + ', '.join(
+        f'{r:.5f}' if math.isfinite(r) else '-' for r in f.r2))
+    bad = f.not_identifiable()
+    lines.append('not identifiable from this trial set: ' +
+                 ('; '.join(f'{k} ({why})' for k, why in bad) if bad else 'none'))
+    if f.clipped:
+        lines.append(f'clipped to 0 (fitted negative): {", ".join(f.clipped)}')
+    lines.append('validation on held-out manoeuvres (simulated against recorded):')
+    for name, e in result.validation.items():
+        lines.append(f'  {name:30s} heading RMS {e["heading_rms"]:6.3f} deg (max '
+                     f'{e["heading_max"]:6.3f}), surge RMS {100 * e["surge_rel"]:6.3f} % (mean '
+                     f'{100 * e["surge_mean_rel"]:.3f} %) of the speed, position at the end '
+                     f'{e["position_end"]:7.3f} m')
+    return '\n'.join(lines)
+
+
+def _hull_dict(model: ManoeuvringModel) -> dict:
+    out = {}
+    for fl in fields(ManoeuvringModel):
+        if fl.name == 'cross_flow':
+            continue
+        value = float(getattr(model, fl.name))
+        if value != 0.0 or fl.name in idf.PAPER:
+            out[fl.name] = float(f'{value:.6g}')
+    cf = model.cross_flow
+    if cf.active:
+        out['cross_flow'] = {'cd': float(f'{cf.cd:.6g}'), 'length': cf.length,
+                             'draft': cf.draft, 'density': cf.density, 'strips': cf.strips}
+    return out
+
+
+def vessel_data(result: Result) -> dict:
+    """Return the vessel file's data: the library file's, with the hull fitted."""
+    from ship_sil.scenario import load_yaml_file
+    from ship_sil.vessels import vessel_file
+    v, f, o = result.vessel, result.fit, result.options
+    data = dict(load_yaml_file(vessel_file(v.name), 'vessel file'))
+    data['name'] = f'{v.name}_identified'
+    data['description'] = f'{v.name} identified from open-loop SIL trials ({v.description})'
+    data['hull'] = _hull_dict(f.model)
+    worst = max(result.validation.items(), key=lambda kv: kv[1]['heading_rms'])
+    val = '; '.join(f'{n}: heading RMS {e["heading_rms"]:.3g} deg, surge RMS '
+                    f'{100 * e["surge_rel"]:.3g} %' for n, e in result.validation.items())
+    bad = ', '.join(k for k, _ in f.not_identifiable()) or 'none'
+    data['source'] = {
+        'reference': f'identified by scripts/identify_vessel.py from SIL trials of the '
+                     f'library vessel {v.name!r}',
+        'url': '',
+        'notes': (f'Identified, not measured: the {o["structure"]} structure'
+                  f'{" with the cross-flow drag coefficient" if "cd" in f.names else ""} '
+                  f'fitted by regression of the equations of motion (filter {o["window"]:g} s, '
+                  f'{_form(o)}, '
+                  f'{o["iv"]} instrumental-variable iterations) on the trials '
+                  f'{", ".join(f.recordings)}, with odometry noise {o["position_noise"]:g} m, '
+                  f'{math.degrees(o["heading_noise"]):g} deg, {o["velocity_noise"]:g} m/s and '
+                  f'a fitted current ({f.current[0]:.4g}, {f.current[1]:.4g}) m/s. Fit R^2 '
+                  f'surge {f.r2[0]:.4f}, yaw {f.r2[2]:.4f}. Not identifiable from these '
+                  f'trials: {bad}. Validated by simulation on held-out manoeuvres: {val} '
+                  f'(worst: {worst[0]}). The limits, thrusters, nominal point and gains are '
+                  f"the library file's; the coefficients not fitted are 0."),
+    }
+    return data
+
+
+def write_vessel(result: Result, path: Path) -> Path:
+    """Write the fitted vessel file; return its path."""
+    from ship_sil import yaml_io
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    header = (f'# {result.vessel.name} identified from open-loop SIL trials '
+              f'(scripts/identify_vessel.py)\n')
+    path.write_text(header + yaml_io.dump(vessel_data(result), sort_keys=False,
+                                          allow_unicode=True, width=96))
+    return path
