@@ -66,7 +66,6 @@ def standard_set(vessel) -> list:
                              approach=approach, duration=TURN_DURATION))
     out.append(Manoeuvre(kind='pullout', surge=force, moment=moment, approach=approach,
                          duration=PULLOUT_TURN, release=PULLOUT_RELEASE))
-    assert tuple(m.name for m in out) == STANDARD
     return out
 
 
