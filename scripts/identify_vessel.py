@@ -3,7 +3,7 @@
 
 python scripts/identify_vessel.py [--vessel NAME] [--structure paper|coupled|nonlinear]
     [--position-noise M] [--heading-noise DEG] [--velocity-noise M/S] [--current M/S,DEG]
-    [--window S] [--span S] [--iv N] [--seed N] [--out FILE]
+    [--window S] [--span S] [--iv N] [--no-cross-flow] [--seed N] [--out FILE]
 
 The standard trial set (ship_sil/ship_sil/analysis/trial_runs.py: speed steps, zig-zags
 10/10 and 20/20 to both sides, turning circles to both sides, a pull-out) is sailed open
@@ -87,6 +87,9 @@ def parse(argv):
                         'equations at the samples, with the filtered accelerations)')
     p.add_argument('--iv', type=int, default=None, metavar='N',
                    help='instrumental-variable iterations (default 0, 3 with noise)')
+    p.add_argument('--no-cross-flow', action='store_true',
+                   help='do not fit the cross-flow drag of a hull that has one (the '
+                        'quadratic terms take its place)')
     p.add_argument('--seed', type=int, default=0, help='seed of the noise (default 0)')
     p.add_argument('--out', type=Path, default=None, metavar='FILE',
                    help='the vessel file written (default <vessel>_identified.yaml)')
@@ -122,7 +125,8 @@ def main(argv) -> int:
             heading_noise=math.radians(args.heading_noise),
             velocity_noise=args.velocity_noise,
             current=(args.current[0], math.radians(args.current[1])), window=args.window,
-            span=args.span or None, iv=args.iv, seed=args.seed)
+            span=args.span or None, iv=args.iv, seed=args.seed,
+            cross_flow=not args.no_cross_flow)
     except FitError as exc:  # a measurement that failed: not a bad option
         print(f'{PROG}: {exc}', file=sys.stderr)
         return 1

@@ -177,3 +177,14 @@ def test_bad_options_are_one_line(args, message):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and proc.stderr.count('\n') == 1, proc.stderr
     assert message in proc.stderr and 'Traceback' not in proc.stderr
+
+
+def test_a_diverging_simulation_is_nan_from_where_it_diverges_and_said():
+    v = load_vessel('paper')
+    rec, _ = tr.sail(v, tr.standard_set(v)[1])
+    rec.tau_r[100:] = 1e200  # no hull holds this
+    sim = idf.simulate(v.hull, rec)
+    assert np.all(np.isfinite(sim[:100])) and np.all(np.isnan(sim[-10:]))
+    assert idf.compare(rec, sim)['diverged']
+    assert not idf.compare(rec, idf.simulate(v.hull, tr.sail(v, tr.standard_set(v)[1])[0]))[
+        'diverged']

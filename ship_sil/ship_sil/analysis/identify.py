@@ -214,6 +214,7 @@ class Fit:
     r2: tuple  # per line, of the fitted wrench against the made one (nan: no wrench)
     samples: int
     clipped: tuple  # coefficients clipped to 0
+    iv_done: int  # instrumental-variable iterations made (fewer: a simulation diverged)
     base: ManoeuvringModel
     model: ManoeuvringModel = field(default=None)
     recordings: tuple = ()
@@ -376,20 +377,30 @@ def fit(recordings, structure='paper', window: float = 1.0, polyorder: int = 3,
     w = weights_of(res)  # second pass: each line by its own residual's spread
     theta, a, y, res = _solve(blocks, names, w)
     base = base if base is not None else ManoeuvringModel()
-    z = None
+    iv_done = 0
     for _ in range(int(iv)):  # instruments: the regressors of the model's own simulation
-        model, _ = _model(dict(zip(names, theta)), base, cross)
+        try:
+            model, _ = _model(dict(zip(names, theta)), base, cross)
+        except FitError:
+            break  # the last estimate is no hull to simulate: keep it as it is
         sims = []
         for rec, rt in zip(recordings, prepared):
             first = (rec.x[0], rec.y[0], rt.psi[0], rt.u[0], rt.v[0], rt.r[0])
             states = simulate(model, rec, tuple(vc), first)
+            if not np.all(np.isfinite(states)):
+                break
             sim = Recording(rec.name, rec.t, *states.T, rec.tau_u, rec.tau_r, rec.tau_v)
             st = rates(sim, window, polyorder)
             st.span, st.starts = rt.span, rt.starts
             sims.append(st)
+        if len(sims) < len(recordings):
+            break  # the simulation diverged: no instruments from it
         z, _ = _stack(_blocks(sims, names, tuple(vc), cross), w)
         theta = np.linalg.solve(z.T @ a, z.T @ y)
         res = _residuals(blocks, theta)
+        iv_done += 1
+    if not iv_done:
+        z = None
     dof = max(1, len(y) - len(names))
     s2 = float(np.sum((a @ theta - y) ** 2)) / dof
     info = a.T @ a
@@ -414,7 +425,7 @@ def fit(recordings, structure='paper', window: float = 1.0, polyorder: int = 3,
     out = Fit(names, values, {k: float(x) for k, x in zip(names, se)}, correlation,
               {k: float(x) for k, x in zip(names, vif)}, (float(vc[0]), float(vc[1])),
               vc_se, tuple(float(np.sqrt(np.mean(e * e))) for e in res), tuple(r2), count,
-              (), base, None, tuple(r.name for r in recordings))
+              (), iv_done, base, None, tuple(r.name for r in recordings))
     out.model, out.clipped = _model(values, base, cross)
     return out
 
@@ -428,10 +439,10 @@ def _model(values: dict, base: ManoeuvringModel, cross: CrossFlow) -> tuple:
     start = {fl.name: (0.0 if fl.name not in PAPER and fl.name != 'cross_flow'
                        else getattr(base, fl.name)) for fl in fields(ManoeuvringModel)}
     start['cross_flow'] = CrossFlow()
-    if 'cd' in values:
-        start['cross_flow'] = replace(cross, cd=values.pop('cd'))
-    start.update(values)
     try:
+        if 'cd' in values:
+            start['cross_flow'] = replace(cross, cd=values.pop('cd'))
+        start.update(values)
         return ManoeuvringModel(**start), clipped
     except ConfigError as exc:
         raise FitError(f'the fitted coefficients are not a valid hull: {exc}') from None
@@ -442,6 +453,7 @@ def simulate(model: ManoeuvringModel, rec: Recording, current=(0.0, 0.0),
     """Return the states (n - start, 6) of model sailed under rec's wrench from t[start].
 
     initial: (x, y, psi, u, v, r) over ground at t[start] (default: the recording's own).
+    A simulation that diverges is NaN from where it does.
     """
     vx, vy = current
     speed = math.hypot(vx, vy)
@@ -453,12 +465,17 @@ def simulate(model: ManoeuvringModel, rec: Recording, current=(0.0, 0.0),
     s = tuple(float(a) for a in (initial if initial is not None else
                                  (rec.x[k], rec.y[k], rec.psi[k], rec.u[k], rec.v[k],
                                   rec.r[k])))
-    out = np.empty((len(rec.t) - k, 6))
+    out = np.full((len(rec.t) - k, 6), np.nan)
     out[0] = s
-    for i in range(k, len(rec.t) - 1):
-        h = rec.t[i + 1] - rec.t[i]
-        s = rk4_step(f, rec.t[i], s, h, rec.tau_u[i], rec.tau_r[i], None, rec.tau_v[i])
-        out[i + 1 - k] = s
+    t, tu, tr, tv = (a.tolist() for a in (rec.t, rec.tau_u, rec.tau_r, rec.tau_v))
+    try:
+        for i in range(k, len(t) - 1):
+            s = rk4_step(f, t[i], s, t[i + 1] - t[i], tu[i], tr[i], None, tv[i])
+            if not all(math.isfinite(a) and abs(a) < 1e12 for a in s):
+                break  # diverged: NaN from here on
+            out[i + 1 - k] = s
+    except (ArithmeticError, ValueError):  # overflow, math domain error: diverged
+        pass
     return out
 
 
@@ -476,7 +493,8 @@ def first_state(rec: Recording, window: float, after: float = -math.inf) -> tupl
 def compare(rec: Recording, sim: np.ndarray, start: int = 0) -> dict:
     """Return the output errors of a simulation from sample start against a recording.
 
-    heading_rms [deg], heading_max [deg], surge_rms [m/s], surge_rel (surge RMS over the
+    diverged (the simulation did: the errors are NaN), heading_rms [deg], heading_max [deg],
+    surge_rms [m/s], surge_rel (surge RMS over the
     recording's mean speed), surge_mean_rel (the mean surge error over it), yaw_rate_rms
     [rad/s], position_rms and position_end [m].
     """
@@ -485,7 +503,8 @@ def compare(rec: Recording, sim: np.ndarray, start: int = 0) -> dict:
     du = sim[:, 3] - rec.u[k:]
     dpos = np.hypot(sim[:, 0] - rec.x[k:], sim[:, 1] - rec.y[k:])
     mean_speed = float(np.mean(np.hypot(rec.u[k:], rec.v[k:])))
-    return {'heading_rms': float(np.sqrt(np.mean(dpsi ** 2))),
+    return {'diverged': bool(not np.all(np.isfinite(sim))),
+            'heading_rms': float(np.sqrt(np.mean(dpsi ** 2))),
             'heading_max': float(np.max(np.abs(dpsi))),
             'surge_rms': float(np.sqrt(np.mean(du ** 2))),
             'surge_rel': float(np.sqrt(np.mean(du ** 2)) / mean_speed) if mean_speed > 0

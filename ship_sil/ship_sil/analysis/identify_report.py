@@ -45,13 +45,15 @@ def default_structure(vessel) -> str:
 
 def identify(vessel, structure=None, position_noise=0.0, heading_noise=0.0,
              velocity_noise=0.0, current=(0.0, 0.0), window=2.0, span=8.0, iv=3,
-             seed=0) -> Result:
+             seed=0, cross_flow=True) -> Result:
     """Sail the trial set, fit on the fit set, validate on the rest; return a Result.
 
     heading_noise [rad]; current (speed [m/s], direction [rad]); span None: the equations at
-    the samples. The yaw-rate noise is velocity_noise over the vessel's length.
+    the samples. The yaw-rate noise is velocity_noise over the vessel's length. cross_flow:
+    fit the cross-flow drag coefficient of a hull that has one (False: leave it to the
+    quadratic terms, the model fitted has none).
     """
-    cross = vessel.hull.cross_flow if vessel.hull.cross_flow.active else None
+    cross = vessel.hull.cross_flow if vessel.hull.cross_flow.active and cross_flow else None
     if structure is None:
         structure = default_structure(vessel)
     names = idf.STRUCTURES[structure] + (('cd',) if cross is not None else ())
@@ -81,7 +83,7 @@ def identify(vessel, structure=None, position_noise=0.0, heading_noise=0.0,
                   {'structure': structure, 'position_noise': position_noise,
                    'heading_noise': heading_noise, 'velocity_noise': velocity_noise,
                    'current': current, 'window': window, 'span': span, 'iv': iv,
-                   'seed': seed})
+                   'seed': seed, 'cross_flow': cross is not None})
 
 
 def _form(options: dict) -> str:
@@ -104,7 +106,7 @@ def table(result: Result) -> str:
     lines = [f'{result.vessel.name}: {o["structure"]} structure fitted on '
              f'{", ".join(f.recordings)} ({f.samples} equations per line; filter '
              f'{o["window"]:g} s, {_form(o)}, '
-             f'{o["iv"]} IV iterations)',
+             f'{f.iv_done} of {o["iv"]} IV iterations)',
              f'noise: position {o["position_noise"]:g} m, heading '
              f'{math.degrees(o["heading_noise"]):g} deg, velocity {o["velocity_noise"]:g} m/s',
              f'{"coefficient":>12} {"true":>12} {"fitted":>12} {"error":>9} '
@@ -127,6 +129,9 @@ def table(result: Result) -> str:
         lines.append(f'clipped to 0 (fitted negative): {", ".join(f.clipped)}')
     lines.append('validation on held-out manoeuvres (simulated against recorded):')
     for name, e in result.validation.items():
+        if e['diverged']:
+            lines.append(f'  {name:30s} the simulation of the fitted model diverged')
+            continue
         lines.append(f'  {name:30s} heading RMS {e["heading_rms"]:6.3f} deg (max '
                      f'{e["heading_max"]:6.3f}), surge RMS {100 * e["surge_rel"]:6.3f} % (mean '
                      f'{100 * e["surge_mean_rel"]:.3f} %) of the speed, position at the end '
