@@ -188,3 +188,22 @@ def test_a_diverging_simulation_is_nan_from_where_it_diverges_and_said():
     assert idf.compare(rec, sim)['diverged']
     assert not idf.compare(rec, idf.simulate(v.hull, tr.sail(v, tr.standard_set(v)[1])[0]))[
         'diverged']
+
+
+def test_a_closed_loop_run_recorded_in_a_bag_identifies_the_plants_hull(short_bag):
+    """10 s of the paper's scenario through the SIL over DDS: odometry and commands alone."""
+    (rec,) = idf.recordings_from_bags([short_bag])
+    assert len(rec.t) == 500 and rec.period == pytest.approx(0.02)
+    f = idf.fit([rec], 'paper', window=1.0, span=4.0, current=False)
+    true = load_vessel('paper').hull
+    for k in idf.PAPER:  # measured offline on the same 10 s: 0.14 % at most (m33)
+        assert f.values[k] == pytest.approx(getattr(true, k), rel=0.005), k
+
+
+def test_a_run_whose_steps_are_not_uniform_is_refused():
+    from ship_sil.analysis.metrics import Run
+    t = np.array([0.0, 0.02, 0.04, 0.07, 0.09])
+    run = Run('b', {}, t, np.zeros((5, 6)), np.zeros((5, 8)), np.zeros((5, 2)),
+              np.zeros((5, 8)), {})
+    with pytest.raises(ConfigError, match='not uniform in time'):
+        idf.recording_of_run(run)

@@ -43,6 +43,7 @@ under a recording's wrench and the fitted current, from the recording's first st
 
 from dataclasses import dataclass, field, fields, replace
 import math
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -112,6 +113,29 @@ class Recording:
         return float((self.t[-1] - self.t[0]) / (len(self.t) - 1))
 
 
+def recording_of_run(run, name: str = None) -> Recording:
+    """Return the Recording of a bag's run (:func:`ship_sil.analysis.metrics.load_run`).
+
+    The odometry of each control step and the wrench commanded for it: what the actuators
+    made where the run had no limits, delay or thrusters (its ``plant/status`` says what
+    was refused otherwise). A lockstep run's steps are uniform; a wall-clock run with
+    irregular stamps or dropouts is refused (resample it first).
+    """
+    s = run.state
+    return Recording(name or str(run.bag), run.t, s[:, 0], s[:, 1], s[:, 2], s[:, 3],
+                     s[:, 4], s[:, 5], run.cmd[:, 0], run.cmd[:, 1])
+
+
+def recordings_from_bags(bags) -> list:
+    """Return the Recording of each bag (read with the analysis' reader, without ROS).
+
+    :raises BagError: for a bag that is not readable or lacks odometry or commands
+    :raises ConfigError: for a bag whose steps are not uniform in time
+    """
+    from ship_sil.analysis.metrics import load_run
+    return [recording_of_run(load_run(Path(b)), str(b)) for b in bags]
+
+
 @dataclass
 class Rates:
     """Body velocities over ground and their rates of one recording, and the usable samples."""
@@ -156,8 +180,12 @@ def rates(rec: Recording, window: float, polyorder: int = 3) -> Rates:
     keep = np.ones(len(rec.t), bool)
     half = n // 2 + 1
     keep[:half] = keep[-half:] = False
-    scale = np.maximum(np.max(np.abs(tau), axis=0), 1e-12)
-    jumps = np.nonzero(np.any(np.abs(np.diff(tau, axis=0)) > 1e-6 * scale, axis=1))[0]
+    # a step of the wrench: a change beyond 1e-6 of its size and 20 times its median change
+    # (the trials' wrench is piecewise constant; a controller's changes every period)
+    change = np.abs(np.diff(tau, axis=0))
+    limit = np.maximum(1e-6 * np.maximum(np.max(np.abs(tau), axis=0), 1e-12),
+                       20.0 * np.median(change, axis=0))
+    jumps = np.nonzero(np.any(change > limit, axis=1))[0]
     for j in jumps:  # tau[j + 1] differs from tau[j]: the step is at t[j + 1]
         keep[max(0, j + 1 - half):j + 1 + half] = False
     return Rates(psi, u, v, r, du, dv, dr, tau, keep, h)
