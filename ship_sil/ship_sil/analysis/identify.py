@@ -23,6 +23,16 @@ u' = cos psi x'' + sin psi y'' + r v, v' = -sin psi x'' + cos psi y'' - r u, r' 
 Samples within the filter's half window of a step of the wrench (a switch of the zig-zag,
 a new speed step) or of a manoeuvre's ends are left out: the filter blurs a step.
 
+**Two forms.** The equations at the samples (``span`` None: the filtered accelerations), or
+integrated from a sample a to b = a + span (``span`` s): M (nu(b) - nu(a)) plus trapezoid
+integrals of the other terms equals the integral of the wrench as it was held over each
+period. The integral form needs no second derivative: what pose noise leaves usable.
+
+**Noise.** Noisy velocities in the regressors bias least squares (the masses low).
+``iv`` instrumental-variable iterations remove the bias: the instruments are the regressors
+of the fitted model's own simulation of each recording under its wrench, which carry none of
+the measurement noise (an iteration whose simulation diverges is not made).
+
 **Current.** A constant current (Vx, Vy) over ground is a nuisance parameter: the velocity
 through the water is u - (cos psi Vx + sin psi Vy), v - (-sin psi Vx + cos psi Vy), its rate
 u' - r v_c, v' + r u_c; the current that leaves the smallest weighted residual is found by
@@ -37,8 +47,9 @@ standard error above :data:`REL_SE_LIMIT` is reported not identifiable from the 
 
 **Validation.** :func:`simulate` integrates a model with the plant's own derivative and
 Runge-Kutta step (:func:`ship_plant.plant.make_derivative`, :func:`ship_plant.plant.rk4_step`)
-under a recording's wrench and the fitted current, from the recording's first state;
-:func:`compare` gives the output errors (heading, surge speed, yaw rate, position).
+under a recording's wrench and the fitted current, from a given sample and state
+(:func:`first_state`); :func:`compare` gives the output errors (heading, surge speed, yaw
+rate, position). :func:`recordings_from_bags` reads the recordings of lockstep bags.
 """
 
 from dataclasses import dataclass, field, fields, replace
