@@ -100,6 +100,9 @@ FAULT_MEANING = {
     'timeouts': 'the newest command older than command_timeout, zero thrust applied',
 }
 FAULTS = tuple(FAULT_MEANING)
+#: The start of the line that counts the odometry samples the sensor model dropped (run_sil
+#: reads it from the log: ship_sil.run.launch.SilRun.reports).
+DROPPED_LINE = 'odometry samples dropped by the sensor model: '
 
 RECORDS = (('model', ManoeuvringModel()), ('initial_state', ShipState()),
            ('disturbance', Disturbance()), ('limits', ActuatorLimits()),
@@ -453,8 +456,7 @@ class PlantNode(Node):
                                    f'{self.early}')
         self.get_logger().info('faults ' + ' '.join(f'{k}={self.counts[k]}' for k in FAULTS))
         if self.dropped:
-            self.get_logger().info(f'odometry samples dropped by the sensor model: '
-                                   f'{self.dropped}')
+            self.get_logger().info(f'{DROPPED_LINE}{self.dropped}')
         self.timing.report(self, 'period_jitter')
         bad = {k: v for k, v in self.counts.items() if v}
         if bad:

@@ -368,13 +368,8 @@ def run(args) -> int:
                 print(_progress_line(sil.progress, scenario.duration, now - t_start), flush=True)
         wall = time.monotonic() - t_start
     except RunFailed as exc:
-        problems = []  # what the graph shows wrong with a foreign controller (not a crash)
-        if watch is not None and not str(exc).startswith('controller (pid'):
-            problems = watch.contract_problems() if sil.progress.get('last') else \
-                watch.problems()
-            if not problems and sil.progress.get('last') and 'stopped answering' in str(exc):
-                from ship_sil.run.controller_check import STALL_HINT
-                problems = [STALL_HINT]
+        problems = watch.failure_problems(str(exc), bool(sil.progress.get('last'))) \
+            if watch is not None else []
         why = f'the controller: {"; ".join(problems)} ({exc})' if problems else f'{exc}'
         print(f'\nrun_sil: {why}; stopping the other nodes', file=sys.stderr, flush=True)
         code = 1

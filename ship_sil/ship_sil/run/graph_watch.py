@@ -11,7 +11,7 @@ import subprocess
 import sys
 import threading
 
-from ship_sil.run.controller_check import diagnose, found_controller
+from ship_sil.run.controller_check import diagnose, found_controller, STALL_HINT
 
 
 class GraphWatch:
@@ -21,6 +21,7 @@ class GraphWatch:
         self.namespace = namespace
         self.latest = None
         self.seen = None  # the newest snapshot that shows the controller's endpoints
+        self._said = (None, [])  # (snapshot, its diagnosis): each snapshot diagnosed once
         self.proc = subprocess.Popen(
             [sys.executable, '-m', 'ship_sil.tools.graph_probe', '--period', f'{period:g}'],
             env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
@@ -37,7 +38,12 @@ class GraphWatch:
 
     def problems(self) -> list:
         """Return what the newest snapshot shows wrong with the controller ([]: none yet)."""
-        return diagnose(self.latest, self.namespace) if self.latest is not None else []
+        latest = self.latest
+        if latest is None:
+            return []
+        if self._said[0] is not latest:
+            self._said = (latest, diagnose(latest, self.namespace))
+        return self._said[1]
 
     def contract_problems(self) -> list:
         """Return what the last snapshot with the controller in it shows wrong ([]: nothing).
@@ -46,6 +52,23 @@ class GraphWatch:
         subscription) breaks the contract although the run finished.
         """
         return diagnose(self.seen, self.namespace) if self.seen is not None else []
+
+    def failure_problems(self, failure: str, started: bool) -> list:
+        """Return what to say of the controller when the run failed with the line failure.
+
+        Nothing when the controller itself exited (its own line says why). Before the first
+        sample: what the newest snapshot shows; after it: what the last snapshot with the
+        controller showed, else, when it matched everything and stopped answering, what the
+        graph cannot show (STALL_HINT).
+        """
+        if failure.startswith('controller (pid'):
+            return []
+        if not started:
+            return self.problems()
+        problems = self.contract_problems()
+        if not problems and 'stopped answering' in failure:
+            problems = [STALL_HINT]
+        return problems
 
     def stop(self) -> None:
         """Stop the probe."""

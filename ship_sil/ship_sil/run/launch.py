@@ -51,8 +51,6 @@ RECORDED_ENVIRONMENT = ((TOPIC_CURRENT, 'geometry_msgs/msg/TwistStamped'),
 #: Recorded when the plant has thrusters: their setpoints and states, one message per step.
 RECORDED_THRUSTERS = ((TOPIC_THRUSTER_SETPOINTS, 'sensor_msgs/msg/JointState'),
                       (TOPIC_THRUSTER_STATES, 'sensor_msgs/msg/JointState'))
-#: The plant's line that counts the odometry samples its sensor model dropped.
-DROPPED_LINE = 'odometry samples dropped by the sensor model: '
 #: Transient-local topics (published once per run).
 LATCHED = {TOPIC_REFERENCE_PATH}
 #: Recorded in external mode too: the NMEA driver's counters (an empty channel with other
@@ -334,6 +332,7 @@ class SilRun:
         {n, p50_us, p99_us, max_us}}, 'faults': {count: n} (the plant's 'faults' line:
         ship_plant.plant_node FAULT_MEANING, what it refused of the commands)}
         """
+        from ship_plant.plant_node import DROPPED_LINE
         out = {'warnings': [], 'notes': [], 'published': {}, 'received': {}, 'faults': {},
                'timing': {}, 'dropped': 0}
         for name in self.logs:
