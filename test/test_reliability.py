@@ -475,7 +475,11 @@ def test_every_reader_of_odometry_gets_sample_zero_however_many_there_are(tmp_pa
     """A controller of two nodes in two processes' contexts, both reading odom.
 
     The plant is told of one subscriber of odom; it finds the second in the ROS graph,
-    probes both and waits until its writer has matched both: each gets sample 0.
+    probes both and waits until its writer has matched both: each gets sample 0. The pilot
+    (the subscriber the plant was told of) answers the plant's probe only once the logger's
+    reader has matched the plant's writer and a second more has passed: the plant can only
+    wait for a reader that discovery has shown it, and this test is of the waiting, not of
+    how fast discovery is.
     """
     import rclpy
     from geometry_msgs.msg import WrenchStamped
@@ -488,13 +492,13 @@ def test_every_reader_of_odometry_gets_sample_zero_however_many_there_are(tmp_pa
     params = node_parameters(BUILTIN['paper'].with_(duration=10.0), False, 'lockstep')['plant']
     params.update(odom_subscribers=1, clock_subscribers=0, ready_nodes='')
     domain = claim_domain()
-    nodes, execs, ctxs, got = [], [], [], {}
+    nodes, execs, ctxs, got, subs = [], [], [], {}, {}
     for name in ('pilot', 'logger'):
         ctx = rclpy.Context()
         rclpy.init(context=ctx, domain_id=domain)
         node = rclpy.create_node(name, namespace='/ship', context=ctx)
         got[name] = []
-        node.create_subscription(Odometry, 'odom', got[name].append, QOS_DATA)
+        subs[name] = node.create_subscription(Odometry, 'odom', got[name].append, QOS_DATA)
         if name == 'pilot':
             node.create_publisher(WrenchStamped, 'cmd_wrench', QOS_DATA)
         ex = SingleThreadedExecutor(context=ctx)
@@ -503,9 +507,13 @@ def test_every_reader_of_odometry_gets_sample_zero_however_many_there_are(tmp_pa
     proc, log = _node('ship_plant.plant_node', params, domain, tmp_path)
     try:
         deadline = time.monotonic() + 30.0
+        seen = None  # when the logger's reader matched the plant's writer
         while not all(got.values()) and time.monotonic() < deadline:
-            for ex in execs:
-                ex.spin_once(timeout_sec=0.01)
+            if seen is None and subs['logger'].get_publisher_count() > 0:
+                seen = time.monotonic()
+            execs[1].spin_once(timeout_sec=0.01)
+            if seen is not None and time.monotonic() > seen + 1.0:
+                execs[0].spin_once(timeout_sec=0.01)
         assert all(got.values()), {k: len(v) for k, v in got.items()}
     finally:
         proc.send_signal(signal.SIGINT)
