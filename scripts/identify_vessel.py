@@ -3,7 +3,8 @@
 
 python scripts/identify_vessel.py [--vessel NAME] [--structure paper|coupled|nonlinear]
     [--position-noise M] [--heading-noise DEG] [--velocity-noise M/S] [--current M/S,DEG]
-    [--window S] [--span S] [--iv N] [--no-cross-flow] [--seed N] [--out FILE]
+    [--window S] [--span S] [--iv N] [--no-cross-flow] [--output-error] [--segment S]
+    [--seed N] [--out FILE]
 
 The standard trial set (ship_sil/ship_sil/analysis/trial_runs.py: speed steps, zig-zags
 10/10 and 20/20 to both sides, turning circles to both sides, a pull-out) is sailed open
@@ -11,9 +12,11 @@ loop through the plant core against the vessel, each manoeuvre run by the trial 
 (ship_core/ship_core/trials.py); the model is fitted on the speed steps, both 10/10
 zig-zags and the 20/20 zig-zag to port (ship_sil/ship_sil/analysis/identify.py), and
 validated by simulation on the held-out 20/20 zig-zag to starboard, both turning circles
-and the pull-out. It prints the true and fitted coefficients, the coefficients the trial
-set does not determine, the validation errors, and writes the fitted model as a vessel
-file (the vessel's own limits, thrusters and gains; the hull fitted). A measurement: it
+and the pull-out; with --output-error the regression is refined by an output-error fit
+(ship_sil/ship_sil/analysis/output_error.py). It prints the true and fitted coefficients,
+the coefficients the trial set does not determine, the validation errors, and writes the
+fitted model as a vessel file (the vessel's own limits, thrusters and gains; the hull
+fitted). A measurement: it
 exits 0 whatever the numbers, 1 when the fitted coefficients are not a valid hull, 2 for a
 bad option (one line).
 """
@@ -90,6 +93,13 @@ def parse(argv):
     p.add_argument('--no-cross-flow', action='store_true',
                    help='do not fit the cross-flow drag of a hull that has one (the '
                         'quadratic terms take its place)')
+    p.add_argument('--output-error', action='store_true',
+                   help='refine the regression by output error: the coefficients whose '
+                        'simulation, in segments, follows the recorded poses of the fit '
+                        'set (slower: minutes)')
+    p.add_argument('--segment', type=_positive, default=30.0, metavar='S',
+                   help="the length of the output-error fit's simulated segments [s] "
+                        '(default 30)')
     p.add_argument('--seed', type=int, default=0, help='seed of the noise (default 0)')
     p.add_argument('--out', type=Path, default=None, metavar='FILE',
                    help='the vessel file written (default <vessel>_identified.yaml)')
@@ -126,7 +136,8 @@ def main(argv) -> int:
             velocity_noise=args.velocity_noise,
             current=(args.current[0], math.radians(args.current[1])), window=args.window,
             span=args.span or None, iv=args.iv, seed=args.seed,
-            cross_flow=not args.no_cross_flow)
+            cross_flow=not args.no_cross_flow, output_error=args.output_error,
+            segment=args.segment)
     except FitError as exc:  # a measurement that failed: not a bad option
         print(f'{PROG}: {exc}', file=sys.stderr)
         return 1

@@ -25,12 +25,12 @@ def main(argv) -> int:
                    help='folder of the figures (default docs/vessels)')
     args = p.parse_args(argv)
     from ship_sil.analysis import vessel_responses as vr
-    from ship_sil.vessels import library, load_vessel
-    names = [n.strip() for n in args.vessels.split(',') if n.strip()] or library()
-    unknown = [n for n in names if n not in library()]
-    if unknown:
-        print(f'vessel_responses: --vessels: {unknown[0]!r} is not a vessel of the library '
-              f'(one of {", ".join(library())})', file=sys.stderr)
+    from ship_core.config import ConfigError
+    from ship_sil.vessels import library_names, load_vessel
+    try:
+        names = library_names(args.vessels)
+    except ConfigError as exc:
+        print(f'vessel_responses: {exc}', file=sys.stderr)
         return 2
     for name in names:
         v = load_vessel(name)

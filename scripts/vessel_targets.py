@@ -24,13 +24,15 @@ def main(argv) -> int:
     p.add_argument('--workers', type=int, default=1, help='parallel offline runs (default 1)')
     args = p.parse_args(argv)
     from ship_sil.analysis import targets, vessel_targets
-    from ship_sil.vessels import library
-    names = [n.strip() for n in args.vessels.split(',') if n.strip()] or library()
-    unknown = [n for n in names if n not in library()]
-    if unknown or args.workers < 1:
-        why = (f'--vessels: {unknown[0]!r} is not a vessel of the library (one of '
-               f'{", ".join(library())})' if unknown else '--workers: must be >= 1')
-        print(f'vessel_targets: {why}', file=sys.stderr)
+    from ship_core.config import ConfigError
+    from ship_sil.vessels import library_names
+    try:
+        names = library_names(args.vessels)
+    except ConfigError as exc:
+        print(f'vessel_targets: {exc}', file=sys.stderr)
+        return 2
+    if args.workers < 1:
+        print('vessel_targets: --workers: must be >= 1', file=sys.stderr)
         return 2
     t0 = time.monotonic()
     rows = targets.pool_map(vessel_targets.job, vessel_targets.jobs(names), args.workers)

@@ -134,3 +134,17 @@ def test_route_defaults_apply_per_field():
                             'reference_initial': {}})
     assert s.controller.law == 'robust' and s.controller.robust.guidance_gain == 0.1
     assert s.reference_initial.equilibrium
+
+
+def test_model_names_a_vessel_whose_nominal_model_the_controller_uses():
+    """The plant sails the vessel's hull; the planner and controller use another's model."""
+    from ship_core.config import to_dict
+    from ship_sil.vessels import load_vessel
+    sc = scenario_from_dict({'vessel': 'cybership2', 'model': 'paper'})
+    assert to_dict(sc.model) == to_dict(load_vessel('paper').nominal_model())
+    assert to_dict(sc.hull) == to_dict(load_vessel('cybership2').hull)
+    assert sc.limits == load_vessel('cybership2').limits
+    alone = scenario_from_dict({'model': 'cybership2'})  # no vessel: eq. (4) of that model
+    assert to_dict(alone.model) == to_dict(load_vessel('cybership2').nominal_model())
+    with pytest.raises(ConfigError, match=r'^model: .*no_such_boat'):
+        scenario_from_dict({'vessel': 'paper', 'model': 'no_such_boat'})

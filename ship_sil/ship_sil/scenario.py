@@ -80,7 +80,8 @@ class Scenario:
     planner_substeps: int = param(1, 'RK4 steps of the planner per control period',
                                   ge=1, le=1000)
     model: ShipParams = param(ShipParams(), 'ship model of the planner and controller, and of '
-                              'the plant unless hull is given')
+                              'the plant unless hull is given (or a vessel of the library or '
+                              'a vessel file: its nominal model)')
     vessel: str = param('', 'the vessel of the library (vessels/<name>.yaml) or a vessel file '
                         "the hull, the nominal model and the limits came from ('': none)")
     hull: ManoeuvringModel = param(None, 'hull model of the plant (coupled mass, nonlinear '
@@ -271,14 +272,20 @@ def vessel_defaults(data: dict, where: str) -> dict:
     ``vessel: NAME`` (or a vessel file): the plant's hull, the nominal model of the planner and
     controller (the vessel's diagonal model at its operating point), the limits, the
     thrusters and their allocation, each unless the scenario gives its own, and the robust
-    law's gains tuned for the vessel for each gain the scenario does not give. A scenario that
-    gives a hull is a resolved one (e.g. a bag's): its vessel is then only the name of where
-    the hull came from, and no file is read (it may be on another machine).
+    law's gains tuned for the vessel for each gain the scenario does not give. ``model: NAME``
+    (or a vessel file) gives the planner and controller that vessel's nominal model instead:
+    a model identified for the boat (scripts/identify_vessel.py) on the true vessel's plant.
+    A scenario that gives a hull is a resolved one (e.g. a bag's): its vessel is then only
+    the name of where the hull came from, and no file is read (it may be on another
+    machine).
     """
+    from ship_sil.vessels import load_vessel
+    if isinstance(data.get('model'), str):  # a vessel whose nominal model the controller uses
+        data = {**data, 'model': to_dict(load_vessel(data['model'],
+                                                     f'{where}model').nominal_model())}
     name = data.get('vessel')
     if not name or data.get('hull') is not None:
         return data
-    from ship_sil.vessels import load_vessel
     vessel = load_vessel(name, f'{where}vessel')
     out = {**data, 'vessel': vessel.name, 'hull': to_dict(vessel.hull)}
     if 'model' not in data:

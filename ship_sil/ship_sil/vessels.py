@@ -19,6 +19,19 @@ def library() -> list:
     return sorted(p.stem for p in VESSEL_DIR.glob('*.yaml'))
 
 
+def library_names(text: str, where: str = '--vessels') -> list:
+    """Return the vessels of a comma-separated list of library names (empty: all of them).
+
+    :raises ConfigError: naming the first that is not a vessel of the library
+    """
+    names = [n.strip() for n in text.split(',') if n.strip()] or library()
+    unknown = [n for n in names if n not in library()]
+    if unknown:
+        raise ConfigError(f'{where}: {unknown[0]!r} is not a vessel of the library (one of '
+                          f'{", ".join(library())})')
+    return names
+
+
 def vessel_file(name: str, where: str = 'vessel') -> Path:
     """Return the file of a vessel named by library name or by path."""
     if not isinstance(name, str) or not name:

@@ -75,7 +75,13 @@ NON_NEGATIVE = ('d11', 'd22', 'd33', 'x_uu', 'x_uuu', 'y_vv', 'n_rr', 'cd')
 
 
 class FitError(ConfigError):
-    """The fitted coefficients are not a valid hull (the trial set does not determine it)."""
+    """The fitted coefficients are not a valid hull (the trial set does not determine it).
+
+    Raised by :func:`fit`, it carries the regression's :class:`Fit` (``fit``, its model
+    None): what :mod:`ship_sil.analysis.output_error` may start from.
+    """
+
+    fit = None
 
 
 @dataclass
@@ -465,8 +471,28 @@ def fit(recordings, structure='paper', window: float = 1.0, polyorder: int = 3,
               {k: float(x) for k, x in zip(names, vif)}, (float(vc[0]), float(vc[1])),
               vc_se, tuple(float(np.sqrt(np.mean(e * e))) for e in res), tuple(r2), count,
               (), iv_done, base, None, tuple(r.name for r in recordings))
-    out.model, out.clipped = _model(values, base, cross)
+    try:
+        out.model, out.clipped = _model(values, base, cross)
+    except FitError as exc:
+        exc.fit = out  # the regression's values: a start for an output-error fit
+        raise
     return out
+
+
+def delayed(rec: Recording, samples: int) -> Recording:
+    """Return rec with its wrench acting ``samples`` periods later (the first one held before).
+
+    What a recording of the commanded wrench becomes when the actuators make it that much
+    later: the wrench of t[i - samples] at t[i].
+    """
+    d = int(samples)
+    if d < 0 or d >= len(rec.t):
+        raise ConfigError(f'delay: {d} periods is outside 0 to {len(rec.t) - 1}')
+
+    def shift(a):
+        return np.concatenate([np.full(d, a[0]), a[:len(a) - d]]) if d else a
+    return Recording(rec.name, rec.t, rec.x, rec.y, rec.psi, rec.u, rec.v, rec.r,
+                     shift(rec.tau_u), shift(rec.tau_r), shift(rec.tau_v))
 
 
 def _model(values: dict, base: ManoeuvringModel, cross: CrossFlow) -> tuple:

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from ship_core.manoeuvring import ManoeuvringModel
 from ship_sil.analysis import identify as idf
+from ship_sil.analysis import output_error as oe
 from ship_sil.analysis import trial_runs as tr
 
 
@@ -26,6 +27,9 @@ class Result:
     current: tuple  # the true (Vx, Vy) [m/s]
     validation: dict  # held-out manoeuvre name -> identify.compare errors
     options: dict
+    refined: oe.Refined = None  # the output-error refinement (None: the regression alone)
+    regression: idf.Fit = None  # with a refinement: the regression it started from
+    runs: dict = None  # the trials sailed: {name: (Recording, Trial)}
 
 
 def _true(vessel, name: str) -> float:
@@ -45,13 +49,17 @@ def default_structure(vessel) -> str:
 
 def identify(vessel, structure=None, position_noise=0.0, heading_noise=0.0,
              velocity_noise=0.0, current=(0.0, 0.0), window=2.0, span=8.0, iv=3,
-             seed=0, cross_flow=True) -> Result:
+             seed=0, cross_flow=True, output_error=False, segment=30.0,
+             step=None) -> Result:
     """Sail the trial set, fit on the fit set, validate on the rest; return a Result.
 
     heading_noise [rad]; current (speed [m/s], direction [rad]); span None: the equations at
     the samples. The yaw-rate noise is velocity_noise over the vessel's length. cross_flow:
     fit the cross-flow drag coefficient of a hull that has one (False: leave it to the
-    quadratic terms, the model fitted has none).
+    quadratic terms, the model fitted has none). output_error: refine the regression by
+    output error (:func:`ship_sil.analysis.output_error.refine`) on the same fit set, in
+    segments of ``segment`` s simulated at ``step`` s (default: a 40th of the time the
+    vessel takes to sail its length at its typical speed, at least one period).
     """
     cross = vessel.hull.cross_flow if vessel.hull.cross_flow.active and cross_flow else None
     if structure is None:
@@ -62,6 +70,28 @@ def identify(vessel, structure=None, position_noise=0.0, heading_noise=0.0,
     runs = tr.sail_set(vessel, noise, current, seed)
     fitted = idf.fit([runs[k][0] for k in tr.FIT_SET], names, window=window, span=span,
                      iv=iv, current=True, cross_flow=cross)
+    refined = regression = None
+    if output_error:
+        regression = fitted
+        if step is None:
+            step = vessel.length / vessel.typical_speed / 40.0
+        refined = oe.refine(fitted, [runs[k][0] for k in tr.FIT_SET], vessel.length,
+                            window=window, segment=segment, step=step, cross_flow=cross)
+        fitted = oe.applied(fitted, refined)
+    validation = validate(fitted, runs, window)
+    speed, direction = current
+    return Result(vessel, fitted, {k: _true(vessel, k) for k in names},
+                  (speed * math.cos(direction), speed * math.sin(direction)), validation,
+                  {'structure': structure, 'position_noise': position_noise,
+                   'heading_noise': heading_noise, 'velocity_noise': velocity_noise,
+                   'current': current, 'window': window, 'span': span, 'iv': iv,
+                   'seed': seed, 'cross_flow': cross is not None,
+                   'output_error': bool(output_error), 'segment': segment, 'step': step},
+                  refined, regression, runs)
+
+
+def validate(fitted: idf.Fit, runs: dict, window: float) -> dict:
+    """Return {held-out manoeuvre: identify.compare errors} of a fit's model on runs."""
     validation = {}
     for name in tr.STANDARD:
         if name in tr.FIT_SET:
@@ -77,13 +107,7 @@ def identify(vessel, structure=None, position_noise=0.0, heading_noise=0.0,
         smooth = idf.Recording(rec.name, rec.t, rec.x, rec.y, rec.psi, rt.u, rt.v, rt.r,
                                rec.tau_u, rec.tau_r, rec.tau_v)
         validation[name] = idf.compare(smooth, sim, start)
-    speed, direction = current
-    return Result(vessel, fitted, {k: _true(vessel, k) for k in names},
-                  (speed * math.cos(direction), speed * math.sin(direction)), validation,
-                  {'structure': structure, 'position_noise': position_noise,
-                   'heading_noise': heading_noise, 'velocity_noise': velocity_noise,
-                   'current': current, 'window': window, 'span': span, 'iv': iv,
-                   'seed': seed, 'cross_flow': cross is not None})
+    return validation
 
 
 def _form(options: dict) -> str:
@@ -120,6 +144,12 @@ def table(result: Result) -> str:
     lines.append(f'{"current":>12} ({result.current[0]:.4f}, {result.current[1]:.4f}) m/s, '
                  f'fitted ({f.current[0]:.4f}, {f.current[1]:.4f}) +- '
                  f'({f.current_stderr[0]:.2g}, {f.current_stderr[1]:.2g})')
+    if result.refined is not None:
+        r = result.refined
+        lines.append(f'refined by output error: {r.segments} segments of {o["segment"]:g} s '
+                     f'simulated at {o["step"]:.3g} s, cost {r.cost_start:.4g} -> {r.cost:.4g} '
+                     f'in {r.evaluations} evaluations (standard errors from its Jacobian; '
+                     f'R^2, VIF and identifiability from the regression)')
     lines.append('fit R^2 (surge, sway, yaw): ' + ', '.join(
         f'{r:.5f}' if math.isfinite(r) else '-' for r in f.r2))
     bad = f.not_identifiable()
@@ -175,7 +205,9 @@ def vessel_data(result: Result) -> dict:
                   f'{" with the cross-flow drag coefficient" if "cd" in f.names else ""} '
                   f'fitted by regression of the equations of motion (filter {o["window"]:g} s, '
                   f'{_form(o)}, '
-                  f'{o["iv"]} instrumental-variable iterations) on the trials '
+                  f'{o["iv"]} instrumental-variable iterations'
+                  f'{", refined by output error" if result.refined is not None else ""}) '
+                  f'on the trials '
                   f'{", ".join(f.recordings)}, with odometry noise {o["position_noise"]:g} m, '
                   f'{math.degrees(o["heading_noise"]):g} deg, {o["velocity_noise"]:g} m/s and '
                   f'a fitted current ({f.current[0]:.4g}, {f.current[1]:.4g}) m/s. Fit R^2 '

@@ -80,11 +80,13 @@ def safety_for(vessel, manoeuvre: Manoeuvre) -> Safety:
 
 
 def sail(vessel, manoeuvre: Manoeuvre, noise: Noise = Noise(), current=(0.0, 0.0),
-         seed: int = 0, safety: Safety = None, hull=None) -> tuple:
+         seed: int = 0, safety: Safety = None, hull=None, commanded: bool = False) -> tuple:
     """Sail one manoeuvre; return (Recording, Trial) (the trial holds the phase record).
 
     current: (speed [m/s], direction [rad]) of a constant current. hull: sail this hull
-    instead of the vessel's own (with the vessel's limits and thrusters).
+    instead of the vessel's own (with the vessel's limits and thrusters). commanded: record
+    the wrench commanded (what a bag of a boat without thrust feedback holds) instead of the
+    one the actuators made.
     """
     speed, direction = current
     dist = Disturbance(current=Current(speed=speed, direction=direction)) if speed > 0 \
@@ -105,7 +107,8 @@ def sail(vessel, manoeuvre: Manoeuvre, noise: Noise = Noise(), current=(0.0, 0.0
             break
         tau_u, tau_r, _ = plant.step(cmd.tau_u, cmd.tau_r)
         rows.append((t, *meas))
-        made.append((tau_u, tau_r, plant.sway_force))
+        made.append((cmd.tau_u, cmd.tau_r, 0.0) if commanded else
+                    (tau_u, tau_r, plant.sway_force))
     a, w = np.array(rows), np.array(made)
     rec = Recording(manoeuvre.name, a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4], a[:, 5],
                     a[:, 6], w[:, 0], w[:, 1], w[:, 2])
@@ -113,10 +116,11 @@ def sail(vessel, manoeuvre: Manoeuvre, noise: Noise = Noise(), current=(0.0, 0.0
 
 
 def sail_set(vessel, noise: Noise = Noise(), current=(0.0, 0.0), seed: int = 0,
-             names=STANDARD) -> dict:
+             names=STANDARD, commanded: bool = False) -> dict:
     """Sail the named manoeuvres of the standard set; return {name: (Recording, Trial)}."""
     out = {}
     for i, m in enumerate(standard_set(vessel)):
         if m.name in names:
-            out[m.name] = sail(vessel, m, noise, current, seed + 1000 * i)
+            out[m.name] = sail(vessel, m, noise, current, seed + 1000 * i,
+                               commanded=commanded)
     return out
