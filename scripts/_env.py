@@ -44,7 +44,7 @@ INTERFACES = ROOT / 'ship_interfaces'
 # Pure-Python ament packages, used from the source tree (like `colcon build --symlink-install`).
 PYTHON_PACKAGES = ('ship_core', 'ship_ros_common', 'ship_plant', 'ship_planner',
                    'ship_controller', 'ship_sil',
-                   'ship_vessel_driver', 'ship_allocator')
+                   'ship_vessel_driver', 'ship_allocator', 'ship_trials')
 # Example packages of other projects' nodes (docs/controller_interface.md), on the path of the
 # environment so that `{python} -m los_autopilot.node` runs them from the source tree too.
 EXAMPLE_PACKAGES = ('examples/los_autopilot', 'examples/faulty_controller')

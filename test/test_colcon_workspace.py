@@ -23,13 +23,14 @@ pytestmark = pytest.mark.ros
 
 PYVER = f'python{sys.version_info[0]}.{sys.version_info[1]}'
 ALL = ('ship_interfaces', 'ship_core', 'ship_ros_common', 'ship_plant', 'ship_planner',
-       'ship_controller', 'ship_vessel_driver', 'ship_allocator', 'ship_sil')
-BOAT = ('ship_controller', 'ship_planner', 'ship_vessel_driver', 'ship_allocator')
+       'ship_controller', 'ship_vessel_driver', 'ship_allocator', 'ship_trials', 'ship_sil')
+BOAT = ('ship_controller', 'ship_planner', 'ship_vessel_driver', 'ship_allocator',
+        'ship_trials')
 BOAT_CLOSURE = ('ship_interfaces', 'ship_core', 'ship_ros_common', *BOAT)
 #: Every console script of every package: (package, executable).
 SCRIPTS = (('ship_plant', 'plant_node'), ('ship_planner', 'planner_node'),
            ('ship_controller', 'controller_node'), ('ship_vessel_driver', 'nmea_driver'),
-           ('ship_allocator', 'allocator_node'),
+           ('ship_allocator', 'allocator_node'), ('ship_trials', 'trial_node'),
            ('ship_sil', 'recorder'), ('ship_sil', 'vessel_emulator'), ('ship_sil', 'pingpong'),
            ('ship_sil', 'smoke_talker'), ('ship_sil', 'smoke_listener'))
 

@@ -22,6 +22,7 @@ CONFIGS = (
      'NmeaDriverNode'),
     ('ship_sil', 'recorder', 'ship_sil.bags.recorder', 'RecorderNode'),
     ('ship_allocator', 'allocator', 'ship_allocator.allocator_node', 'AllocatorNode'),
+    ('ship_trials', 'trial_node', 'ship_trials.trial_node', 'TrialNode'),
 )
 #: Parameters that rclpy declares on every node by itself.
 RCLPY_OWN = {'use_sim_time', 'start_type_description_service'}
@@ -47,8 +48,10 @@ def test_config_file_is_the_nodes_own(pkg, name, module, cls, tmp_path):
     data = yaml.safe_load(path.read_text())
     assert list(data) == [f'/**/{name}'], list(data)
     in_file = flatten(data[f'/**/{name}']['ros__parameters'])
-    # The recorder's bag directory is the one value a user must give (-p output:=DIR).
+    # The recorder's bag directory is the one value a user must give (-p output:=DIR),
     given = {'output': str(tmp_path / 'bag')} if name == 'recorder' else {}
+    if name == 'trial_node':  # and the trial node's trial set (-p trial_set:=FILE)
+        given = {'trial_set': str(ROOT / pkg / 'config' / 'trials_paper.yaml')}
     rclpy.init(args=['--ros-args', '--params-file', str(path),
                      *sum((['-p', f'{k}:={v}'] for k, v in given.items()), [])])
     try:

@@ -21,8 +21,9 @@ from conftest import ROOT
 import pytest
 
 PACKAGES = ('ship_core', 'ship_ros_common', 'ship_plant', 'ship_planner', 'ship_controller',
-            'ship_vessel_driver', 'ship_allocator', 'ship_sil')
-BOAT = ('ship_controller', 'ship_planner', 'ship_vessel_driver', 'ship_allocator')
+            'ship_vessel_driver', 'ship_allocator', 'ship_trials', 'ship_sil')
+BOAT = ('ship_controller', 'ship_planner', 'ship_vessel_driver', 'ship_allocator',
+        'ship_trials')
 FOUNDATION = ('ship_core', 'ship_ros_common')
 SIMULATION = ('ship_plant', 'ship_sil')
 #: Packages of other projects' controllers, in examples/.
@@ -33,6 +34,7 @@ CORES = {
     'ship_planner': ('paths', 'planner'),
     'ship_controller': ('backstepping', 'pairing', 'robust', 'laws'),
     'ship_vessel_driver': ('nmea', 'estimator'),
+    'ship_trials': ('trial_core',),
 }
 #: Imported top-level module -> the package.xml dependency that provides it.
 KEYS = {

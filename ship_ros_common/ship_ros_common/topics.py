@@ -21,6 +21,7 @@ topic                         type                              publisher   subs
 ``environment/wind``          geometry_msgs/msg/TwistStamped    plant (#)   recorder
 ``travelled_path``            nav_msgs/msg/Path                 recorder    (viewers)
 ``markers``                   visualization_msgs/MarkerArray    recorder    (viewers)
+``trial/phase``               diagnostic_msgs/DiagnosticArray   trial node  recorder
 ============================  ================================  ==========  ==================
 
 (*) only when the scenario's odometry is imperfect (noise, dropouts): the true state.
@@ -63,6 +64,7 @@ TOPIC_THRUSTER_STATES = 'thrusters/state'
 TOPIC_ACHIEVED_WRENCH = 'thrusters/achieved_wrench'
 TOPIC_TRAVELLED_PATH = 'travelled_path'
 TOPIC_MARKERS = 'markers'
+TOPIC_TRIAL_PHASE = 'trial/phase'
 
 QOS_DATA = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)

@@ -1,0 +1,1 @@
+"""Boat-side manoeuvring trials: the trial node around ship_core.trials."""
