@@ -82,6 +82,10 @@ def parse_args(argv):
                    help='lockstep only: run every node in one process and one executor '
                         '(faster; same bag payloads; see docs/benchmarks.md)')
     p.add_argument('--no-record', action='store_true', help='do not record a bag')
+    p.add_argument('--record-topic', action='append', default=[], metavar='NAME|TYPE',
+                   help='record this topic too, e.g. trial/phase|diagnostic_msgs/msg/'
+                        'DiagnosticArray (a topic of the controller: sample 0 waits until '
+                        'the recorder has matched its publisher); may be repeated')
     add_live_arguments(p, 'the run')
     p.add_argument('--no-visuals', action='store_true',
                    help='do not make, publish and record travelled_path and markers (the '
@@ -133,6 +137,14 @@ def resolve(args):
     if not (math.isfinite(args.vessel_timeout) and args.vessel_timeout > 0):
         raise UsageError(f'--vessel-timeout: must be a positive number of seconds, got '
                          f'{args.vessel_timeout:g}')
+    for entry in args.record_topic:
+        name, _, type_name = entry.partition('|')
+        if not name.strip() or type_name.count('/') != 2 or '|' in type_name or \
+                any(c.isspace() for c in entry):
+            raise UsageError(f'--record-topic: expected NAME|package/msg/Type, e.g. '
+                             f'trial/phase|diagnostic_msgs/msg/DiagnosticArray, got {entry!r}')
+    if args.record_topic and args.no_record:
+        raise UsageError('--record-topic: adds a topic to the bag; drop --no-record')
     if args.foxglove is not None and args.no_record:
         raise UsageError('--foxglove: streams what the recorder records; drop --no-record')
     try:
@@ -304,7 +316,8 @@ def run(args) -> int:
                 'live_rate': args.foxglove_rate}
     params = node_parameters(scenario, bag is not None, mode, bag, custom,
                              args.report_timing, foreign_controller='controller' in command,
-                             live=live, visuals=not args.no_visuals)
+                             live=live, visuals=not args.no_visuals,
+                             extra_topics=[tuple(e.split('|')) for e in args.record_topic])
     # A simulated run gets a ROS domain of its own; an external vessel is found in the
     # caller's domain, and a driver started as the plant in the run's own.
     env = environment(isolate=args.plant != 'external')

@@ -80,7 +80,7 @@ MODES = ('lockstep', 'realtime', 'external')
 def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path = None,
                     custom_data: dict = None, report_timing: bool = False,
                     foreign_controller: bool = False, live: dict = None,
-                    visuals: bool = True) -> dict:
+                    visuals: bool = True, extra_topics=()) -> dict:
     """Return {node: {parameter: value}} for a run of scenario s in mode (one of MODES).
 
     In external mode there is no simulated plant and no /clock: the other nodes run on the
@@ -89,7 +89,9 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
     --controller CMD): its parameters are its own; its diagnostics are recorded if it
     publishes them, and nothing waits for them. live: the recorder's Foxglove server
     ({'live_address': 'HOST:PORT', 'live_rate': Hz}), None for none. visuals: the recorder
-    makes, publishes and records travelled_path and markers.
+    makes, publishes and records travelled_path and markers. extra_topics: (name, type) of
+    further topics to record (run_sil.py --record-topic; the recorder waits for their
+    publishers before sample 0).
     """
     if mode not in MODES:
         raise ValueError(f'mode must be one of {MODES}, got {mode!r}')
@@ -164,6 +166,7 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
             topics += [t for t, active in zip(RECORDED_ENVIRONMENT, on) if active]
             if s.thrusters.count:
                 topics += RECORDED_THRUSTERS
+        topics += [tuple(t) for t in extra_topics if tuple(t) not in topics]
         optional = {TOPIC_DIAGNOSTICS} if foreign_controller else set()
         params['recorder'] = {
             'use_sim_time': uses_sim_time('recorder'),
