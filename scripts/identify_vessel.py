@@ -18,71 +18,32 @@ exits 0 whatever the numbers, 1 when the fitted coefficients are not a valid hul
 bad option (one line).
 """
 
-import argparse
 from pathlib import Path
 import sys
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _env  # noqa: E402
+from _options import add_odometry_noise, current, non_negative, parser  # noqa: E402
+from _options import positive  # noqa: E402
 
 PROG = 'identify_vessel.py'
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        print(f'{PROG}: {message}', file=sys.stderr)
-        sys.exit(2)
-
-
-def _pair(text: str) -> tuple:
-    try:
-        speed, direction = (float(a) for a in text.split(','))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'expected SPEED,DIRECTION (m/s, deg), got '
-                                         f'{text!r}') from None
-    if not (0.0 <= speed <= 10.0) or direction != direction:
-        raise argparse.ArgumentTypeError(f'the speed must be 0 to 10 m/s, got {text!r}')
-    return speed, direction
-
-
-def _non_negative(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'expected a number, got {text!r}') from None
-    if not value >= 0.0 or value == float('inf'):
-        raise argparse.ArgumentTypeError(f'expected a finite number >= 0, got {text!r}')
-    return value
-
-
-def _positive(text: str) -> float:
-    value = _non_negative(text)
-    if value == 0.0:
-        raise argparse.ArgumentTypeError(f'expected a number > 0, got {text!r}')
-    return value
-
-
 def parse(argv):
     """Return the options (exit 2 with one line for a bad one)."""
-    p = _Parser(prog=PROG, description=__doc__.splitlines()[0])
+    p = parser(PROG, __doc__.splitlines()[0])
     p.add_argument('--vessel', default='paper', help='a vessel of the library (default paper)')
     p.add_argument('--structure', choices=('paper', 'coupled', 'nonlinear'),
                    help='the coefficients fitted (default: paper for a vessel of the '
                         "paper's form, coupled and the cross-flow drag coefficient cd for a "
                         'vessel with a cross-flow geometry, else nonlinear)')
-    p.add_argument('--position-noise', type=_non_negative, default=0.0, metavar='M',
-                   help='standard deviation of the odometry position noise [m]')
-    p.add_argument('--heading-noise', type=_non_negative, default=0.0, metavar='DEG',
-                   help='standard deviation of the heading noise [deg]')
-    p.add_argument('--velocity-noise', type=_non_negative, default=0.0, metavar='M/S',
-                   help='standard deviation of the velocity noise [m/s] (the yaw rate: '
-                        'this in rad/s over the length)')
-    p.add_argument('--current', type=_pair, default=(0.0, 0.0), metavar='M/S,DEG',
+    add_odometry_noise(p)
+    p.add_argument('--current', type=current, default=(0.0, 0.0), metavar='M/S,DEG',
                    help='a constant current the fit is not told (speed, direction it flows '
                         'towards from +x)')
-    p.add_argument('--window', type=_positive, default=None, metavar='S',
+    p.add_argument('--window', type=positive, default=None, metavar='S',
                    help='the Savitzky-Golay filter length [s] (default 1, 2 with noise)')
-    p.add_argument('--span', type=_non_negative, default=None, metavar='S',
+    p.add_argument('--span', type=non_negative, default=None, metavar='S',
                    help='the integral of the equations [s] (default 4, 8 with noise; 0: the '
                         'equations at the samples, with the filtered accelerations)')
     p.add_argument('--iv', type=int, default=None, metavar='N',

@@ -120,3 +120,15 @@ def sail_set(vessel, noise: Noise = Noise(), current=(0.0, 0.0), seed: int = 0,
         if m.name in names:
             out[m.name] = sail(vessel, m, noise, current, seed + 1000 * i)
     return out
+
+
+def set_safety(vessel, manoeuvres) -> Safety:
+    """Return generous safety rules for manoeuvres sailed one after the other in the SIL.
+
+    Those of :func:`safety_for` each manoeuvre, with the geofence and the time limit of
+    the whole set (their sums) and the same speed limit and odometry timeout.
+    """
+    each = [safety_for(vessel, m) for m in manoeuvres]
+    return Safety(geofence_radius=sum(s.geofence_radius for s in each),
+                  speed_max=each[0].speed_max, time_max=sum(s.time_max for s in each),
+                  odom_timeout=each[0].odom_timeout)
