@@ -66,17 +66,8 @@ def identify(vessel, structure=None, position_noise=0.0, heading_noise=0.0,
     for name in tr.STANDARD:
         if name in tr.FIT_SET:
             continue
-        rec = runs[name][0]
-        rt = idf.rates(rec, window)
-        # from the end of the approach: where the manoeuvre's moment is first applied (an
-        # open-loop simulation of a straight approach tells nothing, and on a directionally
-        # unstable hull, CyberShip II's, it only grows the smallest difference)
         phases = [p for p in runs[name][1].phases(0) if p.phase != 'approach']
-        start, first = idf.first_state(rec, window, phases[0].start)
-        sim = idf.simulate(fitted.model, rec, fitted.current, first, start)
-        smooth = idf.Recording(rec.name, rec.t, rec.x, rec.y, rec.psi, rt.u, rt.v, rt.r,
-                               rec.tau_u, rec.tau_r, rec.tau_v)
-        validation[name] = idf.compare(smooth, sim, start)
+        validation[name] = validate(fitted, runs[name][0], phases[0].start, window).errors
     speed, direction = current
     return Result(vessel, fitted, {k: _true(vessel, k) for k in names},
                   (speed * math.cos(direction), speed * math.sin(direction)), validation,
@@ -84,6 +75,31 @@ def identify(vessel, structure=None, position_noise=0.0, heading_noise=0.0,
                    'heading_noise': heading_noise, 'velocity_noise': velocity_noise,
                    'current': current, 'window': window, 'span': span, 'iv': iv,
                    'seed': seed, 'cross_flow': cross is not None})
+
+
+@dataclass
+class Validation:
+    """A held-out manoeuvre simulated with a fitted model: the errors and what to draw."""
+
+    errors: dict  # identify.compare's
+    start: int  # the sample the simulation starts from
+    sim: object  # (n - start, 6) simulated states
+    smooth: idf.Recording  # the recording with its smoothed velocities
+
+
+def validate(fitted: idf.Fit, rec: idf.Recording, after: float, window: float) -> Validation:
+    """Simulate a held-out recording with the fitted model from time after [s]; compare.
+
+    after: where the manoeuvre's moment is first applied, the end of its approach (an
+    open-loop simulation of a straight approach tells nothing, and on a directionally
+    unstable hull, CyberShip II's, it only grows the smallest difference).
+    """
+    rt = idf.rates(rec, window)
+    start, first = idf.first_state(rec, window, after)
+    sim = idf.simulate(fitted.model, rec, fitted.current, first, start)
+    smooth = idf.Recording(rec.name, rec.t, rec.x, rec.y, rec.psi, rt.u, rt.v, rt.r,
+                           rec.tau_u, rec.tau_r, rec.tau_v)
+    return Validation(idf.compare(smooth, sim, start), start, sim, smooth)
 
 
 def _form(options: dict) -> str:
@@ -127,19 +143,50 @@ def table(result: Result) -> str:
                  ('; '.join(f'{k} ({why})' for k, why in bad) if bad else 'none'))
     if f.clipped:
         lines.append(f'clipped to 0 (fitted negative): {", ".join(f.clipped)}')
-    lines.append('validation on held-out manoeuvres (simulated against recorded):')
-    for name, e in result.validation.items():
+    return '\n'.join(lines + validation_lines(result.validation))
+
+
+def validation_lines(validation: dict) -> list:
+    """Return the printout of the validation: {manoeuvre: identify.compare errors}."""
+    lines = ['validation on held-out manoeuvres (simulated against recorded):']
+    for name, e in validation.items():
         if e['diverged']:
             lines.append(f'  {name:30s} the simulation of the fitted model diverged')
             continue
         lines.append(f'  {name:30s} heading RMS {e["heading_rms"]:6.3f} deg (max '
                      f'{e["heading_max"]:6.3f}), surge RMS {100 * e["surge_rel"]:6.3f} % (mean '
-                     f'{100 * e["surge_mean_rel"]:.3f} %) of the speed, position at the end '
+                     f'{100 * e["surge_mean_rel"]:.3f} %) of the speed, yaw rate RMS '
+                     f'{math.degrees(e["yaw_rate_rms"]):.3f} deg/s, position at the end '
                      f'{e["position_end"]:7.3f} m')
-    return '\n'.join(lines)
+    return lines
 
 
-def _hull_dict(model: ManoeuvringModel) -> dict:
+#: The half-width of a 95 % confidence interval in standard errors.
+Z95 = 1.96
+
+
+def interval_lines(fit: idf.Fit, truth: dict = None) -> list:
+    """Return the coefficients with 95 % confidence intervals (+- 1.96 standard errors).
+
+    truth: {coefficient: true value} where known (a SIL run): its error is printed too. The
+    intervals take the residuals as independent, so they are optimistic for filtered
+    samples.
+    """
+    lines = [f'{"coefficient":>12} {"fitted":>12} {"95 % interval (+- 1.96 SE)":>30} '
+             f'{"VIF":>9}' + (f' {"true":>12} {"error":>9}' if truth else '')]
+    for k in fit.names:
+        value, half = fit.values[k], Z95 * fit.stderr[k]
+        line = (f'{k:>12} {value:12.5g} {f"[{value - half:.5g}, {value + half:.5g}]":>30} '
+                f'{fit.vif[k]:9.3g}')
+        if truth and k in truth:
+            true = truth[k]
+            err = f'{100 * (value - true) / abs(true):+8.2f}%' if true else f'{value:+9.3g}'
+            line += f' {true:12.5g} {err:>9}'
+        lines.append(line)
+    return lines
+
+
+def hull_dict(model: ManoeuvringModel) -> dict:
     out = {}
     for fl in fields(ManoeuvringModel):
         if fl.name == 'cross_flow':
@@ -156,44 +203,59 @@ def _hull_dict(model: ManoeuvringModel) -> dict:
 
 def vessel_data(result: Result) -> dict:
     """Return the vessel file's data: the library file's, with the hull fitted."""
-    from ship_sil.scenario import load_yaml_file
-    from ship_sil.vessels import vessel_file
     v, f, o = result.vessel, result.fit, result.options
-    data = dict(load_yaml_file(vessel_file(v.name), 'vessel file'))
-    data['name'] = f'{v.name}_identified'
-    data['description'] = f'{v.name} identified from open-loop SIL trials ({v.description})'
-    data['hull'] = _hull_dict(f.model)
     worst = max(result.validation.items(), key=lambda kv: kv[1]['heading_rms'])
     val = '; '.join(f'{n}: heading RMS {e["heading_rms"]:.3g} deg, surge RMS '
                     f'{100 * e["surge_rel"]:.3g} %' for n, e in result.validation.items())
     bad = ', '.join(k for k, _ in f.not_identifiable()) or 'none'
-    data['source'] = {
-        'reference': f'identified by scripts/identify_vessel.py from SIL trials of the '
-                     f'library vessel {v.name!r}',
-        'url': '',
-        'notes': (f'Identified, not measured: the {o["structure"]} structure'
-                  f'{" with the cross-flow drag coefficient" if "cd" in f.names else ""} '
-                  f'fitted by regression of the equations of motion (filter {o["window"]:g} s, '
-                  f'{_form(o)}, '
-                  f'{o["iv"]} instrumental-variable iterations) on the trials '
-                  f'{", ".join(f.recordings)}, with odometry noise {o["position_noise"]:g} m, '
-                  f'{math.degrees(o["heading_noise"]):g} deg, {o["velocity_noise"]:g} m/s and '
-                  f'a fitted current ({f.current[0]:.4g}, {f.current[1]:.4g}) m/s. Fit R^2 '
-                  f'surge {f.r2[0]:.4f}, yaw {f.r2[2]:.4f}. Not identifiable from these '
-                  f'trials: {bad}. Validated by simulation on held-out manoeuvres: {val} '
-                  f'(worst: {worst[0]}). The limits, thrusters, nominal point and gains are '
-                  f"the library file's; the coefficients not fitted are 0."),
-    }
+    return fitted_vessel_data(
+        v.name, f.model, f'{v.name}_identified',
+        f'{v.name} identified from open-loop SIL trials ({v.description})',
+        f'identified by scripts/identify_vessel.py from SIL trials of the library vessel '
+        f'{v.name!r}',
+        (f'Identified, not measured: the {o["structure"]} structure'
+         f'{" with the cross-flow drag coefficient" if "cd" in f.names else ""} '
+         f'fitted by regression of the equations of motion (filter {o["window"]:g} s, '
+         f'{_form(o)}, '
+         f'{o["iv"]} instrumental-variable iterations) on the trials '
+         f'{", ".join(f.recordings)}, with odometry noise {o["position_noise"]:g} m, '
+         f'{math.degrees(o["heading_noise"]):g} deg, {o["velocity_noise"]:g} m/s and '
+         f'a fitted current ({f.current[0]:.4g}, {f.current[1]:.4g}) m/s. Fit R^2 '
+         f'surge {f.r2[0]:.4f}, yaw {f.r2[2]:.4f}. Not identifiable from these '
+         f'trials: {bad}. Validated by simulation on held-out manoeuvres: {val} '
+         f'(worst: {worst[0]}). The limits, thrusters, nominal point and gains are '
+         f"the library file's; the coefficients not fitted are 0."))
+
+
+def fitted_vessel_data(base: str, model: ManoeuvringModel, name: str, description: str,
+                       reference: str, notes: str) -> dict:
+    """Return a vessel file's data: the base vessel file's, with the fitted hull.
+
+    base: a library name or a vessel file, whose limits, thrusters, nominal point and gains
+    are kept; reference and notes: the provenance (the file's source).
+    """
+    from ship_sil.scenario import load_yaml_file
+    from ship_sil.vessels import vessel_file
+    data = dict(load_yaml_file(vessel_file(base), 'vessel file'))
+    data['name'] = name
+    data['description'] = description
+    data['hull'] = hull_dict(model)
+    data['source'] = {'reference': reference, 'url': '', 'notes': notes}
     return data
 
 
 def write_vessel(result: Result, path: Path) -> Path:
     """Write the fitted vessel file; return its path."""
+    return write_vessel_file(vessel_data(result), path,
+                             f'{result.vessel.name} identified from open-loop SIL trials '
+                             f'(scripts/identify_vessel.py)')
+
+
+def write_vessel_file(data: dict, path: Path, header: str) -> Path:
+    """Write a vessel file's data under a one-line comment; return its path."""
     from ship_sil import yaml_io
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    header = (f'# {result.vessel.name} identified from open-loop SIL trials '
-              f'(scripts/identify_vessel.py)\n')
-    path.write_text(header + yaml_io.dump(vessel_data(result), sort_keys=False,
-                                          allow_unicode=True, width=96))
+    text = yaml_io.dump(data, sort_keys=False, allow_unicode=True, width=96)
+    path.write_text(f'# {header}\n{text}')
     return path
