@@ -142,6 +142,12 @@ def main(argv) -> int:
     except (BagError, ConfigError, ValueError) as exc:
         print(f'{PROG}: {exc}', file=sys.stderr)
         return 2
+    found = [r.name.split(' (bag')[0] for r, _ in runs]
+    missing = [n for n in args.hold_out or () if n not in found]
+    if missing:
+        print(f'{PROG}: --hold-out: no manoeuvre {missing[0]!r} in the bags (they have: '
+              f'{", ".join(dict.fromkeys(found))})', file=sys.stderr)
+        return 2
     fit_runs = [(r, p) for r, p in runs if not held_out(r.name.split(' (bag')[0],
                                                         args.hold_out)]
     val_runs = [(r, p) for r, p in runs if (r, p) not in fit_runs]

@@ -128,9 +128,9 @@ def resample(t: np.ndarray, state: np.ndarray, cmd_t: np.ndarray, cmd: np.ndarra
 
     t: the odometry's times [s], increasing; state: (n, 6) with a continuous heading;
     cmd_t, cmd: the commands' times [s] and (tau_u, tau_r). The grid's period is the median
-    step of t; on a grid the samples are taken as they are. The command at a grid time is the
-    newest one stamped no later than it (zero before the first). dropped: grid times with
-    no sample of their own within half a period.
+    step of t, refined over the whole span; on a grid the samples are taken as they are. The
+    command at a grid time is the newest one stamped no later than it (zero before the
+    first). dropped: grid times with no sample of their own within half a period.
 
     :raises ConfigError: a step of t longer than max_gap [s], naming where it is
     """
@@ -143,7 +143,10 @@ def resample(t: np.ndarray, state: np.ndarray, cmd_t: np.ndarray, cmd: np.ndarra
         raise ConfigError(f'{where}: the odometry has a gap of {dt[i]:.3g} s at t = '
                           f'{t[i]:.2f} s (longer than {max_gap:g} s); cut the bag there or '
                           f'raise --max-gap')
+    # the median step, refined over the whole span: each step counted as the whole number of
+    # periods it is nearest to (a dropped sample makes a step of two)
     period = float(np.median(dt))
+    period = float((t[-1] - t[0]) / np.sum(np.maximum(1, np.round(dt / period))))
     n = int(math.floor((t[-1] - t[0]) / period + ON_GRID)) + 1
     grid = t[0] + period * np.arange(n)
     on_grid = len(t) == n and np.all(np.abs(t - grid) <= ON_GRID * period)
