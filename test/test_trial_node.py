@@ -271,6 +271,38 @@ def test_stale_odometry_on_the_wall_clock_and_ctrl_c_end_with_zero_thrust(tmp_pa
         release_domain(domain)
 
 
+def test_run_trial_sails_the_emulated_vessel_through_its_driver(vessel_env, tmp_path):
+    """--plant CMD (the NMEA driver) against the vessel emulator: the wall clock, resampled."""
+    from ship_sil.analysis.trial_bags import manoeuvres, read_trial_bag
+    from test_vessel import driver_plant, free_udp_ports, start_emulator, stop
+    trials = trial_file(tmp_path, 'safety: {geofence_radius: 50.0, odom_timeout: 0.5}\n'
+                        'manoeuvres:\n  - {kind: speed_steps, forces: [10.5, 21.0], hold: 3.0}\n'
+                        '  - {kind: zigzag, surge: 21.0, moment: 10.0, approach: 2.0, '
+                        'angle: 10.0, switches: 2, duration: 8.0}\n')
+    ports = free_udp_ports(2)
+    emu = start_emulator(vessel_env, ports, tmp_path)
+    try:
+        proc = subprocess.run([sys.executable, 'scripts/run_trial.py', '--trial-set', trials,
+                               '--plant', driver_plant(ports), '--out', tmp_path / 'bag'],
+                              cwd=ROOT, env=vessel_env, capture_output=True, text=True,
+                              timeout=300)
+        assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    finally:
+        assert stop(emu) == 0
+    assert 'a vessel on the wall clock' in proc.stdout
+    assert 'run_trial.py: the trial ran to its end at t = 1' in proc.stdout
+    assert 'trial/phase' in proc.stdout and 'published by the controller' in proc.stdout
+    tb = read_trial_bag(tmp_path / 'bag')
+    assert tb.mode == 'external' and tb.end.phase == 'done'
+    assert abs(tb.period - 0.02) < 0.002  # the driver's 50 Hz, on the wall clock
+    names = [rec.name for rec, _ in manoeuvres(tb)]
+    assert names == ['speed steps', 'zigzag 10/10 port first']
+    msgs = read_mcap(tmp_path / 'bag')
+    odom = {stamp(m) for _, m, _ in msgs['/ship/odom']}
+    cmds = [stamp(m) for _, m, _ in msgs['/ship/cmd_wrench']]
+    assert sum(ns in odom for ns in cmds) >= 0.95 * len(odom)  # answered, stamped like it
+
+
 # --- identification from the bags ----------------------------------------------------------
 def fitted(stdout: str) -> dict:
     out = {}

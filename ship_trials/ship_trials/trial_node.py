@@ -97,9 +97,15 @@ class TrialNode(Node):
         self.exit_code = 0
         self.answered = 0
         # Ctrl-C must leave the ROS context up until zero thrust is out: rclpy's own handler
-        # would shut it down first, and then nothing can be published (safe_stop).
-        signal.signal(signal.SIGINT, _interrupt)
-        signal.signal(signal.SIGTERM, _interrupt)
+        # would shut it down first, and then nothing can be published (safe_stop). The spin
+        # loop ends at its next look at done (50 ms), and the zero goes out then.
+        signal.signal(signal.SIGINT, self.on_signal)
+        signal.signal(signal.SIGTERM, self.on_signal)
+
+    def on_signal(self, signum, frame) -> None:
+        """End the spin (exit 130 for SIGINT, 143 for SIGTERM), the ROS context still up."""
+        self.done = True
+        self.exit_code = 128 + signum
 
     def start(self) -> None:
         """Nothing to wait for: the trial starts at the first odometry."""
@@ -153,11 +159,6 @@ class TrialNode(Node):
 
     def finish(self) -> None:
         """Nothing to flush (the node runs until it is stopped)."""
-
-
-def _interrupt(signum, frame):
-    """End the spin with KeyboardInterrupt, the ROS context still up (exit 130)."""
-    raise KeyboardInterrupt
 
 
 def main(args=None) -> int:

@@ -63,6 +63,7 @@ class TrialBag:
     resampled: bool  # the stamps were not uniform (a wall-clock bag): resampled
     dropped: int  # odometry samples missing from the grid (bridged by the interpolation)
     scenario: dict = field(default_factory=dict)
+    mode: str = ''  # the run's time base: lockstep, realtime or external (a vessel)
 
     @property
     def end(self):
@@ -119,7 +120,8 @@ def read_trial_bag(bag, max_gap: float = MAX_GAP) -> TrialBag:
     custom = bag_metadata(bag)
     scenario = yaml_io.load(custom['scenario']) if 'scenario' in custom else {}
     return TrialBag(bag, grid, state_g, tau_g, [_phase_of(m, t0) for m in phases],
-                    float(np.median(np.diff(grid))), resampled, dropped, scenario or {})
+                    float(np.median(np.diff(grid))), resampled, dropped, scenario or {},
+                    custom.get('mode', ''))
 
 
 def resample(t: np.ndarray, state: np.ndarray, cmd_t: np.ndarray, cmd: np.ndarray,

@@ -417,7 +417,8 @@ def run(args) -> int:
                   'stepping': final['last_message'] - final['first_step'],
                   'shut_down': t_end - final['last_message'], 'total': t_end - t0}
     reports = sil.reports()
-    summary(scenario, bag, final.get('final'), phases, reports, mode)
+    summary(scenario, bag, final.get('final'), phases, reports, mode,
+            [e.split('|')[0] for e in args.record_topic])
     missing = incomplete(scenario, final.get('final'), reports, mode, bag is not None)
     if missing:
         print(f'run_sil: the run lost data: {missing}', file=sys.stderr)
@@ -556,20 +557,26 @@ def finish_bag(bag: Path, sil, code: int) -> None:
         shutil.rmtree(bag, ignore_errors=True)
 
 
-def foreign_publisher(topic: str, mode: str) -> str:
+def foreign_publisher(topic: str, mode: str, controller_topics=()) -> str:
     """Return who, of the nodes of other projects, publishes a topic the SIL did not count.
 
-    The controller publishes cmd_wrench and controller/*; against a vessel (mode external:
-    --plant CMD or external) every other topic is the vessel driver's.
+    The controller publishes cmd_wrench, controller/* and the topics of --record-topic
+    (controller_topics, relative names); against a vessel (mode external: --plant CMD or
+    external) every other topic is the vessel driver's.
     """
     from ship_ros_common.topics import TOPIC_COMMAND
-    if topic.endswith('/' + TOPIC_COMMAND) or '/controller/' in topic or mode != 'external':
+    if topic.endswith('/' + TOPIC_COMMAND) or '/controller/' in topic or mode != 'external' \
+            or any(topic.endswith('/' + t.lstrip('/')) for t in controller_topics):
         return 'the controller'
     return 'the vessel driver'
 
 
-def summary(scenario, bag, counts, phases, reports, mode='lockstep') -> None:
-    """Print the run's outcome from its bag and the nodes' reports."""
+def summary(scenario, bag, counts, phases, reports, mode='lockstep',
+            controller_topics=()) -> None:
+    """Print the run's outcome from its bag and the nodes' reports.
+
+    controller_topics: the topics of --record-topic (the controller's).
+    """
     steps = scenario.steps
     stepping = phases['stepping']
     split = ''
@@ -618,8 +625,8 @@ def summary(scenario, bag, counts, phases, reports, mode='lockstep') -> None:
             said = f'{received[topic]} received by the plant from sample 0 on'
         else:  # a node of another project's topic: nobody counted what it sent
             said, expected = ("not published by this run's nodes" if not n else
-                              f'published by {foreign_publisher(topic, mode)}, not counted by '
-                              f'the SIL'), ''
+                              f'published by {foreign_publisher(topic, mode, controller_topics)}, '
+                              f'not counted by the SIL'), ''
         print(f'  {topic:<32} {n:7d} messages recorded, {said}{expected}')
     s = tracking_summary(bag)
     print(f'  position error < 0.1 m from t = {s["position_settling_s"]:.2f} s, heading '
