@@ -397,7 +397,7 @@ def test_resampling_keeps_a_uniform_grid_and_holds_the_command():
     state = np.column_stack([t, 0 * t, 0.1 * t, 1 + 0 * t, 0 * t, 0.1 + 0 * t])
     cmd_t, cmd = t[::10], np.column_stack([np.arange(20.0), -np.arange(20.0)])
     grid, out, tau, resampled, dropped = resample(t, state, cmd_t, cmd)
-    assert not resampled and dropped == 0 and np.array_equal(grid, t)
+    assert not resampled and dropped == 0 and np.max(np.abs(grid - t)) < 1e-12
     assert np.array_equal(out, state) and tau[15].tolist() == [1.0, -1.0]
     keep = np.ones(len(t), bool)
     keep[[5, 6, 50]] = False

@@ -54,10 +54,10 @@ def _steady() -> float:
     return time.monotonic()
 
 
-def phase_message(p) -> DiagnosticArray:
-    """Return the trial/phase message of a PhaseStart."""
+def phase_message(p, ns: int) -> DiagnosticArray:
+    """Return the trial/phase message of a PhaseStart that started at ns [ns]."""
     msg = DiagnosticArray()
-    msg.header.stamp = to_time(int(round(p.stamp * 1e9)))
+    msg.header.stamp = to_time(ns)
     level = DiagnosticStatus.ERROR if p.phase == ABORTED else DiagnosticStatus.OK
     text = f'{p.name}: {p.phase}' + (f' ({p.reason})' if p.reason else '')
     status = DiagnosticStatus(level=level, name='trial', message=text)
@@ -121,25 +121,26 @@ class TrialNode(Node):
         cmd, phases = self.runner.on_odometry(_steady(), odom)
         self.send(ns, cmd.tau_u, cmd.tau_r)
         self.answered += 1
-        self.publish_phases(phases)
+        self.publish_phases(phases, ns)  # (each started at this sample)
 
     def on_tick(self) -> None:
         """Look at the odometry's age: a stale stream ends the trial with zero thrust."""
         out = self.runner.on_tick(_steady())
         if out is not None:
             stamp, cmd, phases = out
-            self.send(int(round(stamp * 1e9)), cmd.tau_u, cmd.tau_r)
-            self.publish_phases(phases)
+            ns = int(round(stamp * 1e9))
+            self.send(ns, cmd.tau_u, cmd.tau_r)
+            self.publish_phases(phases, ns)
 
     def send(self, ns: int, tau_u: float, tau_r: float) -> None:
         """Publish one command."""
         self.pub.publish(wrench(ns, float(tau_u), float(tau_r)))
         self.runner.sent(tau_u, tau_r)
 
-    def publish_phases(self, phases) -> None:
-        """Publish each phase that started, and log the trial's end."""
+    def publish_phases(self, phases, ns: int) -> None:
+        """Publish each phase that started at ns [ns], and log the trial's end."""
         for p in phases:
-            self.pub_phase.publish(phase_message(p))
+            self.pub_phase.publish(phase_message(p, ns))
             if p.manoeuvre < 0:
                 log = self.get_logger().warning if p.phase == ABORTED else \
                     self.get_logger().info

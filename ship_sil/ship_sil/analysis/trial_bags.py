@@ -35,6 +35,8 @@ COMMAND_TOPIC = 'cmd_wrench'
 MAX_GAP = 0.5
 #: Stamps within this fraction of the period of the grid are taken as on it.
 ON_GRID = 1e-6
+#: A phase's start and a grid time this fraction of a period apart are the same time.
+SAME_TIME = 1e-4
 
 
 @dataclass(frozen=True)
@@ -130,7 +132,7 @@ def resample(t: np.ndarray, state: np.ndarray, cmd_t: np.ndarray, cmd: np.ndarra
 
     t: the odometry's times [s], increasing; state: (n, 6) with a continuous heading;
     cmd_t, cmd: the commands' times [s] and (tau_u, tau_r). The grid's period is the median
-    step of t, refined over the whole span; on a grid the samples are taken as they are. The
+    step of t, refined over the whole span; samples on that grid are taken as they are. The
     command at a grid time is the newest one stamped no later than it (zero before the
     first). dropped: grid times with no sample of their own within half a period.
 
@@ -153,7 +155,7 @@ def resample(t: np.ndarray, state: np.ndarray, cmd_t: np.ndarray, cmd: np.ndarra
     grid = t[0] + period * np.arange(n)
     on_grid = len(t) == n and np.all(np.abs(t - grid) <= ON_GRID * period)
     if on_grid:
-        grid, out = t.copy(), state.copy()
+        out = state.copy()
         dropped = 0
     else:
         out = np.column_stack([np.interp(grid, t, state[:, j]) for j in range(state.shape[1])])
@@ -162,7 +164,7 @@ def resample(t: np.ndarray, state: np.ndarray, cmd_t: np.ndarray, cmd: np.ndarra
         hi = np.abs(t[np.clip(nearest, 0, len(t) - 1)] - grid)
         dropped = int(np.sum(np.minimum(lo, hi) > 0.5 * period))
     # the newest command stamped no later than each grid time (a tolerance for float stamps)
-    idx = np.searchsorted(cmd_t, grid + ON_GRID * period, side='right') - 1
+    idx = np.searchsorted(cmd_t, grid + SAME_TIME * period, side='right') - 1
     tau = np.where(idx[:, None] >= 0, cmd[np.clip(idx, 0, None)], 0.0)
     return grid, out, tau, not on_grid, dropped
 
@@ -190,7 +192,7 @@ def manoeuvres(tb: TrialBag) -> list:
             continue  # aborted in it, or the bag ends before it did
         if end is not None and end.phase != 'done' and end.t <= b:
             continue
-        sel = (tb.t >= a - ON_GRID * tb.period) & (tb.t < b - ON_GRID * tb.period)
+        sel = (tb.t >= a - SAME_TIME * tb.period) & (tb.t < b - SAME_TIME * tb.period)
         if sel.sum() < 3:
             continue
         s, tau = tb.state[sel], tb.tau[sel]
