@@ -12,19 +12,19 @@ measurement: it exits 0 whatever the verdicts, 2 for a bad option (one line). Mi
 vessel.
 """
 
-import argparse
 from pathlib import Path
 import sys
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _env  # noqa: E402
+from _options import parser  # noqa: E402
 
 PROG = 'identify_targets.py'
 
 
 def main(argv) -> int:
     """Run the targets of the chosen vessels and print them."""
-    p = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
+    p = parser(PROG, __doc__.splitlines()[0])
     p.add_argument('--vessels', default='', metavar='NAMES',
                    help='comma-separated vessels of the library (default: all)')
     p.add_argument('--workers', type=int, default=1, help='processes (default 1)')

@@ -47,7 +47,7 @@ def test_with_noise_it_predicts_the_turns_the_regression_misses():
     kw = {'position_noise': 0.02, 'heading_noise': math.radians(0.5), 'velocity_noise': 0.01,
           'current': (0.05, math.radians(40.0))}
     refined = report.identify(v, output_error=True, step=0.1, **kw)
-    before = report.validate(refined.regression, refined.runs, refined.options['window'])
+    before = report.validate_runs(refined.regression, refined.runs, refined.options['window'])
     assert refined.refined is not None and refined.refined.cost < refined.refined.cost_start
     for k, e in report.errors(refined).items():
         assert abs(e) < 0.02, (k, e)

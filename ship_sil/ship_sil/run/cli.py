@@ -82,6 +82,10 @@ def parse_args(argv):
                    help='lockstep only: run every node in one process and one executor '
                         '(faster; same bag payloads; see docs/benchmarks.md)')
     p.add_argument('--no-record', action='store_true', help='do not record a bag')
+    p.add_argument('--record-topic', action='append', default=[], metavar='NAME|TYPE',
+                   help='record this topic too, e.g. trial/phase|diagnostic_msgs/msg/'
+                        'DiagnosticArray (a topic of the controller: sample 0 waits until '
+                        'the recorder has matched its publisher); may be repeated')
     add_live_arguments(p, 'the run')
     p.add_argument('--no-visuals', action='store_true',
                    help='do not make, publish and record travelled_path and markers (the '
@@ -133,6 +137,14 @@ def resolve(args):
     if not (math.isfinite(args.vessel_timeout) and args.vessel_timeout > 0):
         raise UsageError(f'--vessel-timeout: must be a positive number of seconds, got '
                          f'{args.vessel_timeout:g}')
+    for entry in args.record_topic:
+        name, _, type_name = entry.partition('|')
+        if not name.strip() or type_name.count('/') != 2 or '|' in type_name or \
+                any(c.isspace() for c in entry):
+            raise UsageError(f'--record-topic: expected NAME|package/msg/Type, e.g. '
+                             f'trial/phase|diagnostic_msgs/msg/DiagnosticArray, got {entry!r}')
+    if args.record_topic and args.no_record:
+        raise UsageError('--record-topic: adds a topic to the bag; drop --no-record')
     if args.foxglove is not None and args.no_record:
         raise UsageError('--foxglove: streams what the recorder records; drop --no-record')
     try:
@@ -304,7 +316,8 @@ def run(args) -> int:
                 'live_rate': args.foxglove_rate}
     params = node_parameters(scenario, bag is not None, mode, bag, custom,
                              args.report_timing, foreign_controller='controller' in command,
-                             live=live, visuals=not args.no_visuals)
+                             live=live, visuals=not args.no_visuals,
+                             extra_topics=[tuple(e.split('|')) for e in args.record_topic])
     # A simulated run gets a ROS domain of its own; an external vessel is found in the
     # caller's domain, and a driver started as the plant in the run's own.
     env = environment(isolate=args.plant != 'external')
@@ -404,7 +417,8 @@ def run(args) -> int:
                   'stepping': final['last_message'] - final['first_step'],
                   'shut_down': t_end - final['last_message'], 'total': t_end - t0}
     reports = sil.reports()
-    summary(scenario, bag, final.get('final'), phases, reports, mode)
+    summary(scenario, bag, final.get('final'), phases, reports, mode,
+            [e.split('|')[0] for e in args.record_topic])
     missing = incomplete(scenario, final.get('final'), reports, mode, bag is not None)
     if missing:
         print(f'run_sil: the run lost data: {missing}', file=sys.stderr)
@@ -543,20 +557,26 @@ def finish_bag(bag: Path, sil, code: int) -> None:
         shutil.rmtree(bag, ignore_errors=True)
 
 
-def foreign_publisher(topic: str, mode: str) -> str:
+def foreign_publisher(topic: str, mode: str, controller_topics=()) -> str:
     """Return who, of the nodes of other projects, publishes a topic the SIL did not count.
 
-    The controller publishes cmd_wrench and controller/*; against a vessel (mode external:
-    --plant CMD or external) every other topic is the vessel driver's.
+    The controller publishes cmd_wrench, controller/* and the topics of --record-topic
+    (controller_topics, relative names); against a vessel (mode external: --plant CMD or
+    external) every other topic is the vessel driver's.
     """
     from ship_ros_common.topics import TOPIC_COMMAND
-    if topic.endswith('/' + TOPIC_COMMAND) or '/controller/' in topic or mode != 'external':
+    if topic.endswith('/' + TOPIC_COMMAND) or '/controller/' in topic or mode != 'external' \
+            or any(topic.endswith('/' + t.lstrip('/')) for t in controller_topics):
         return 'the controller'
     return 'the vessel driver'
 
 
-def summary(scenario, bag, counts, phases, reports, mode='lockstep') -> None:
-    """Print the run's outcome from its bag and the nodes' reports."""
+def summary(scenario, bag, counts, phases, reports, mode='lockstep',
+            controller_topics=()) -> None:
+    """Print the run's outcome from its bag and the nodes' reports.
+
+    controller_topics: the topics of --record-topic (the controller's).
+    """
     steps = scenario.steps
     stepping = phases['stepping']
     split = ''
@@ -605,8 +625,8 @@ def summary(scenario, bag, counts, phases, reports, mode='lockstep') -> None:
             said = f'{received[topic]} received by the plant from sample 0 on'
         else:  # a node of another project's topic: nobody counted what it sent
             said, expected = ("not published by this run's nodes" if not n else
-                              f'published by {foreign_publisher(topic, mode)}, not counted by '
-                              f'the SIL'), ''
+                              f'published by {foreign_publisher(topic, mode, controller_topics)}, '
+                              f'not counted by the SIL'), ''
         print(f'  {topic:<32} {n:7d} messages recorded, {said}{expected}')
     s = tracking_summary(bag)
     print(f'  position error < 0.1 m from t = {s["position_settling_s"]:.2f} s, heading '
