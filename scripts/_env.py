@@ -47,7 +47,8 @@ PYTHON_PACKAGES = ('ship_core', 'ship_ros_common', 'ship_plant', 'ship_planner',
                    'ship_vessel_driver', 'ship_allocator')
 # Example packages of other projects' nodes (docs/controller_interface.md), on the path of the
 # environment so that `{python} -m los_autopilot.node` runs them from the source tree too.
-EXAMPLE_PACKAGES = ('examples/los_autopilot', 'examples/faulty_controller')
+EXAMPLE_PACKAGES = ('examples/los_autopilot', 'examples/faulty_controller',
+                    'examples/twin_hull_plant')
 SUPPORTED_PYTHON = ((3, 10), (3, 13))  # the ROS 2 Jazzy wheels exist for CPython 3.10-3.13
 ENV_FLAG = 'SHIP_SIL_ENV'  # set to the kind of environment once a process runs inside one
 # Bump when the layout of the environment changes so that old ones are rebuilt.
