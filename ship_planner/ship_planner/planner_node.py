@@ -125,6 +125,11 @@ class PlannerNode(Node):
         # whole, and the planner gone, before the plant's readers of its word and its /clock
         # subscription had matched.
         self.plant_started = self.mode == 'external'
+        # The newest /clock taken while start() was still waiting (a plant of another project
+        # does not wait for this planner's word): the window it asks for goes out only once
+        # every reader has matched, so that the recorder misses no reference.
+        self.started = False
+        self.early_clock = None
         self.done = False
         self.exit_code = 0
 
@@ -153,6 +158,9 @@ class PlannerNode(Node):
                 raise TimeoutError(f'{self.pub.topic_name}: the first window was not '
                                    f'acknowledged within {self.readers.timeout:g} s')
             self.ready.send()
+            self.started = True
+            if self.early_clock is not None:
+                self.publish_until(self.early_clock // self.period_ns + 1 + self.lookahead)
 
     def publish_path(self) -> None:
         """Publish the whole path of the run once on reference_path (latched), stamped t_0.
@@ -231,6 +239,9 @@ class PlannerNode(Node):
             ns = clock_of(raw)
         except ValueError as exc:
             self.get_logger().error(f'ignored a /clock sample: {exc}', throttle_duration_sec=1.0)
+            return
+        if not self.started:
+            self.early_clock = ns
             return
         self.publish_until(ns // self.period_ns + 1 + self.lookahead)
 

@@ -9,8 +9,8 @@ bag's log times do not depend on scheduling.
 From what it records it also makes the run's visual topics, ``travelled_path`` and
 ``markers`` (ship_sil.live.visuals, parameter ``visuals``), and publishes and records them:
 no node of the loop needs another reader for them, and they are the same bytes in every run
-of a deterministic scenario. With ``live_address`` set it serves every recorded topic to Foxglove clients
-(ship_sil.live.server), throttled to ``live_rate`` messages per second per topic.
+of a deterministic scenario. With ``live_address`` set it serves every recorded topic to
+Foxglove clients (ship_sil.live.server), throttled to ``live_rate`` messages per second per topic.
 
 It stops on SIGINT or SIGTERM: it first takes every message still queued, then finishes
 the MCAP file and writes metadata.yaml. While it runs it prints one JSON line about twice a
@@ -20,6 +20,12 @@ and a final ``{"final": {topic: count}, "first_step": t, "last_message": t}`` li
 the CLOCK_MONOTONIC times of the loop's first step (the first /clock, or the first message of
 a run without /clock) and of the last message (run_sil.py reports bring-up, stepping and
 shut-down from them).
+
+With ``check_plant`` (a lockstep plant of another project: docs/plant_interface.md) it
+judges the stamps of ``odom`` and ``/clock`` as it records them
+(ship_sil.run.plant_check.StampJudge, on the grid of ``control_rate`` and ``duration``) and
+puts the first rule the plant broke in every later progress line and the final one, as
+``plant_fault``; run_sil.py then ends the run.
 """
 
 import importlib
@@ -142,6 +148,16 @@ class RecorderNode(Node):
         # without /clock) and of the last message: the reported stepping time, nothing else.
         self.first_wall = self.last_wall = None
         self.has_clock = any(e[4] == 'clock' for e in self.entries)
+        self.judge = None
+        if declare_simple(self, 'check_plant', False, "judge the plant's odom and /clock "
+                          'stamps (a plant of another project)'):
+            from ship_ros_common.stamps import period_ns
+            from ship_sil.run.plant_check import StampJudge
+            rate = declare_simple(self, 'control_rate', 50.0, "check_plant: the grid's rate",
+                                  'Hz', gt=0.0, le=1000.0)
+            duration = declare_simple(self, 'duration', 450.0, "check_plant: the run's "
+                                      'duration', 's', gt=0.0)
+            self.judge = StampJudge(period_ns(rate), int(round(duration * rate)))
         self.track = self.own = None
         if declare_simple(self, 'visuals', True, 'make, publish and record travelled_path '
                           'and markers from the recorded odometry, reference and environment'):
@@ -228,6 +244,9 @@ class RecorderNode(Node):
         kind = entry[4]
         if self.first_wall is None and (kind == 'clock' or not self.has_clock):
             self.first_wall = self.last_wall  # (references come before the plant starts)
+        if self.judge is not None and kind in ('clock', 'odom') and \
+                self.judge.fault is None and self.judge.take(kind, ns) is not None:
+            self.get_logger().error(f'the plant broke the contract: {self.judge.fault}')
         if kind == 'clock':
             if self.clock_ns is None and self.ready is not None:
                 self.ready.stop()  # the plant has started
@@ -291,6 +310,8 @@ class RecorderNode(Node):
         # The newest stamp per topic [s]: what names the node that stopped when a run stalls.
         out = {'t': t, 'n': self.total,
                'last': {e[0].topic_name: e[5] * 1e-9 for e in self.entries if e[5] is not None}}
+        if self.judge is not None and self.judge.fault is not None:
+            out['plant_fault'] = self.judge.fault
         if self.diag_raw is not None:
             from ship_interfaces.msg import ControllerDiagnostics
             d = deserialize_message(self.diag_raw, ControllerDiagnostics)
@@ -326,8 +347,11 @@ class RecorderNode(Node):
                 self.live.close()
                 self.get_logger().info('Foxglove live view: ' + ' '.join(
                     f'{e[0].topic_name}={self.live.sent[e[6]]}' for e in self.entries))
-        return {'final': self.writer.counts(), 'first_step': self.first_wall,
-                'last_message': self.last_wall}
+        out = {'final': self.writer.counts(), 'first_step': self.first_wall,
+               'last_message': self.last_wall}
+        if self.judge is not None and self.judge.fault is not None:
+            out['plant_fault'] = self.judge.fault
+        return out
 
 
 def stop_on_full_disk(writer: BagWriter) -> int:

@@ -3,7 +3,9 @@
 Exit codes: 0 success, 1 a node failed, the run stalled, lost data or no external vessel
 answered, 2 bad arguments or scenario, 3 the run is complete but the controller broke its
 contract (the simulated plant rejected or ignored some of its commands:
-docs/controller_interface.md), 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).
+docs/controller_interface.md), 4 a lockstep plant of another project broke its contract
+(a stamp twice, skipped or off the grid, odometry without /clock: docs/plant_interface.md;
+the run was stopped there), 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).
 """
 
 import argparse
@@ -65,6 +67,11 @@ def parse_args(argv):
                         'domain. CMD: start this driver command line as the plant (wall clock); '
                         'it may use the placeholders listed under --controller. See '
                         'docs/vessel_interface.md')
+    p.add_argument('--plant-clock', default='wall', choices=('wall', 'sim'),
+                   help='with --plant CMD: wall (default): the command is a vessel driver on '
+                        'the wall clock (docs/vessel_interface.md); sim: it is a simulator of '
+                        'another project that owns /clock and steps in lockstep with the '
+                        'commands (paced by itself with --realtime): docs/plant_interface.md')
     p.add_argument('--controller', default='paper', metavar='paper|CMD',
                    help="paper: the project's controller node, with the scenario's law "
                         '(default). CMD: start this command line as the controller, a node of '
@@ -121,9 +128,14 @@ def resolve(args):
     if not args.namespace.startswith('/') or ' ' in args.namespace:
         raise UsageError(f'--namespace: must be an absolute ROS namespace like /ship, '
                          f'got {args.namespace!r}')
-    if args.plant != 'sim' and args.realtime:
+    if args.plant_clock == 'sim' and args.plant in ('sim', 'external'):
+        raise UsageError(f'--plant-clock sim: names how a --plant CMD keeps time, and --plant '
+                         f"is {args.plant}; give the simulator's command line as --plant CMD, "
+                         f'or drop --plant-clock')
+    if mode_of(args) == 'external' and args.realtime:
         raise UsageError('--realtime: an external vessel always runs on the wall clock; drop '
-                         '--realtime or use --plant sim')
+                         '--realtime, use --plant sim, or --plant-clock sim for a simulator '
+                         'of another project')
     if args.in_process and (args.realtime or args.plant != 'sim' or args.controller != 'paper'):
         raise UsageError("--in-process: runs the project's nodes in lockstep only; drop "
                          '--realtime, --plant and --controller, or drop --in-process')
@@ -209,15 +221,22 @@ def _is_mcap(path: Path) -> bool:
 
 def mode_of(args) -> str:
     """Return the run's time base: lockstep, realtime or external (see ship_sil.run.launch)."""
-    if args.plant != 'sim':
+    if args.plant != 'sim' and getattr(args, 'plant_clock', 'wall') != 'sim':
         return 'external'
     return 'realtime' if args.realtime else 'lockstep'
+
+
+def foreign_plant(args) -> bool:
+    """Tell whether the plant is a simulator of another project (--plant CMD --plant-clock sim)."""
+    return args.plant not in ('sim', 'external') and args.plant_clock == 'sim'
 
 
 def commands(args, scenario, scenario_file: Path, mode: str) -> dict:
     """Return {'plant' and/or 'controller': argv} of --plant CMD and --controller CMD."""
     from ship_sil.run.commands import CommandError, fill, placeholder_values
-    values = placeholder_values(args.namespace, scenario, scenario_file, mode)
+    from ship_sil.run.launch import plant_readers
+    readers = plant_readers(not args.no_record, mode, args.controller != 'paper')
+    values = placeholder_values(args.namespace, scenario, scenario_file, mode, readers)
     out = {}
     try:
         if args.plant not in ('sim', 'external'):
@@ -304,7 +323,8 @@ def run(args) -> int:
                 'live_rate': args.foxglove_rate}
     params = node_parameters(scenario, bag is not None, mode, bag, custom,
                              args.report_timing, foreign_controller='controller' in command,
-                             live=live, visuals=not args.no_visuals)
+                             live=live, visuals=not args.no_visuals,
+                             foreign_plant=foreign_plant(args))
     # A simulated run gets a ROS domain of its own; an external vessel is found in the
     # caller's domain, and a driver started as the plant in the run's own.
     env = environment(isolate=args.plant != 'external')
@@ -319,10 +339,12 @@ def run(args) -> int:
     log_dir = args.log_dir.resolve() if args.log_dir else ROOT / 'log' / 'runs' / run_name
     sil = SilRun(params, env, args.namespace, log_dir, args.log_level,
                  start_order=args.start_order, start_delay=args.start_delay,
-                 commands=command, in_process=args.in_process)
+                 commands=command, in_process=args.in_process,
+                 foreign_plant=foreign_plant(args))
     tty = sys.stdout.isatty()
     plant = {'sim': 'simulated plant', 'external': 'external vessel'}.get(
-        args.plant, f'plant command {" ".join(command.get("plant", []))}')
+        args.plant, f'{"simulator" if foreign_plant(args) else "plant"} command '
+                    f'{" ".join(command.get("plant", []))}')
     if 'controller' in command:
         plant += f', controller command {" ".join(command["controller"])}'
     print(f'run_sil: scenario {scenario.name}, {scenario.duration:g} s at '
@@ -356,6 +378,8 @@ def run(args) -> int:
                     said = problems
                     print(f'run_sil: waiting for the controller: {"; ".join(problems)}',
                           file=sys.stderr, flush=True)
+            if sil.progress.get('plant_fault'):
+                raise PlantBroke(sil.progress['plant_fault'])
             if bag is not None:
                 check_liveness(sil, mode, t, now - last_change, now,
                                args.controller_timeout + STARTUP_MARGIN)
@@ -373,6 +397,10 @@ def run(args) -> int:
         why = f'the controller: {"; ".join(problems)} ({exc})' if problems else f'{exc}'
         print(f'\nrun_sil: {why}; stopping the other nodes', file=sys.stderr, flush=True)
         code = 1
+    except PlantBroke as exc:
+        print(f'\nrun_sil: {plant_broke_line(sil, str(exc))}; stopping the other nodes',
+              file=sys.stderr, flush=True)
+        code = 4
     except KeyboardInterrupt:
         code = 130
     except Terminated:
@@ -391,6 +419,9 @@ def run(args) -> int:
         sys.stdout.write('\n')
     if bag is not None:
         finish_bag(bag, sil, code)
+    if not code and (sil.final or {}).get('plant_fault'):  # found in the recorder's last lines
+        print(f'run_sil: {plant_broke_line(sil, sil.final["plant_fault"])}', file=sys.stderr)
+        code = 4
     if code:
         if code in (130, 143):
             print(f'run_sil: {"interrupted" if code == 130 else "terminated"}; every node '
@@ -404,8 +435,9 @@ def run(args) -> int:
                   'stepping': final['last_message'] - final['first_step'],
                   'shut_down': t_end - final['last_message'], 'total': t_end - t0}
     reports = sil.reports()
-    summary(scenario, bag, final.get('final'), phases, reports, mode)
-    missing = incomplete(scenario, final.get('final'), reports, mode, bag is not None)
+    summary(scenario, bag, final.get('final'), phases, reports, mode, foreign_plant(args))
+    missing = incomplete(scenario, final.get('final'), reports, mode, bag is not None,
+                         foreign_plant(args))
     if missing:
         print(f'run_sil: the run lost data: {missing}', file=sys.stderr)
         return 1
@@ -416,6 +448,16 @@ def run(args) -> int:
               f'{broken}', file=sys.stderr)
         return 3
     return 0
+
+
+class PlantBroke(Exception):
+    """A lockstep plant of another project broke its contract (the recorder's judge said)."""
+
+
+def plant_broke_line(sil, fault: str) -> str:
+    """Return the one line of a plant that broke the contract: who it is, what it did."""
+    return (f'the {sil.label("plant")} broke the plant contract (docs/plant_interface.md): '
+            f'it {fault}')
 
 
 def extra_commands(counts, reports, mode: str) -> int:
@@ -476,7 +518,8 @@ def check_liveness(sil, mode: str, t: float, unchanged: float, now: float,
                         f'{sil.stalled_node()}')
 
 
-def incomplete(scenario, recorded, reports, mode: str, record: bool) -> str:
+def incomplete(scenario, recorded, reports, mode: str, record: bool,
+               foreign: bool = False) -> str:
     """Return what a finished run lost ('' for nothing): its exit code depends on it.
 
     Every published message must be in the bag (recorded = published per topic), and a
@@ -487,6 +530,12 @@ def incomplete(scenario, recorded, reports, mode: str, record: bool) -> str:
     from ship_ros_common.topics import TOPIC_CLOCK
     published = reports['published']
     lost = []
+    if foreign:  # a plant of another project: what was recorded is what it published
+        clocks = (recorded or {}).get(TOPIC_CLOCK)
+        if record and (clocks or 0) < scenario.steps:
+            lost.append(f'the plant published {clocks or 0} of the {scenario.steps} samples '
+                        f'of /clock')
+        return '; '.join(lost)
     if record:
         received = reports.get('received', {})
         for topic, n in sorted((recorded or {}).items()):
@@ -543,19 +592,22 @@ def finish_bag(bag: Path, sil, code: int) -> None:
         shutil.rmtree(bag, ignore_errors=True)
 
 
-def foreign_publisher(topic: str, mode: str) -> str:
+def foreign_publisher(topic: str, mode: str, foreign_plant: bool = False) -> str:
     """Return who, of the nodes of other projects, publishes a topic the SIL did not count.
 
     The controller publishes cmd_wrench and controller/*; against a vessel (mode external:
-    --plant CMD or external) every other topic is the vessel driver's.
+    --plant CMD or external) every other topic is the vessel driver's, and with a simulator
+    of another project (foreign_plant) the plant's.
     """
     from ship_ros_common.topics import TOPIC_COMMAND
-    if topic.endswith('/' + TOPIC_COMMAND) or '/controller/' in topic or mode != 'external':
+    if topic.endswith('/' + TOPIC_COMMAND) or '/controller/' in topic or \
+            (mode != 'external' and not foreign_plant):
         return 'the controller'
-    return 'the vessel driver'
+    return 'the plant' if foreign_plant else 'the vessel driver'
 
 
-def summary(scenario, bag, counts, phases, reports, mode='lockstep') -> None:
+def summary(scenario, bag, counts, phases, reports, mode='lockstep',
+            foreign_plant: bool = False) -> None:
     """Print the run's outcome from its bag and the nodes' reports."""
     steps = scenario.steps
     stepping = phases['stepping']
@@ -604,9 +656,11 @@ def summary(scenario, bag, counts, phases, reports, mode='lockstep') -> None:
         elif topic in received:  # from a controller of another project
             said = f'{received[topic]} received by the plant from sample 0 on'
         else:  # a node of another project's topic: nobody counted what it sent
-            said, expected = ("not published by this run's nodes" if not n else
-                              f'published by {foreign_publisher(topic, mode)}, not counted by '
-                              f'the SIL'), ''
+            who = foreign_publisher(topic, mode, foreign_plant)
+            said = f'published by {who}, not counted by the SIL' if n else \
+                "not published by this run's nodes"
+            if who != 'the plant' or not n:
+                expected = ''
         print(f'  {topic:<32} {n:7d} messages recorded, {said}{expected}')
     s = tracking_summary(bag)
     print(f'  position error < 0.1 m from t = {s["position_settling_s"]:.2f} s, heading '

@@ -23,6 +23,12 @@ PLACEHOLDERS = {
     'datum_lat': ('a number', "latitude of the odom frame's origin [deg]: a route's "
                   'datum_lat, else the default datum (ship_core.geodesy)'),
     'datum_lon': ('a number', "longitude of the odom frame's origin [deg], likewise"),
+    'mode': ('a word', 'the time base: lockstep, realtime (a simulated plant owns /clock) or '
+             'external (a vessel on the wall clock)'),
+    'odom_subscribers': ('a number', "subscriptions of odom the run's nodes make (a plant "
+                         'waits for them before sample 0: docs/plant_interface.md)'),
+    'clock_subscribers': ('a number', "subscriptions of /clock the run's nodes make, "
+                          'likewise'),
 }
 
 
@@ -45,11 +51,18 @@ class CommandError(ValueError):
     """A command line that cannot be used; the message names the option and the fix."""
 
 
-def placeholder_values(namespace: str, scenario, scenario_file: Path, mode: str) -> dict:
-    """Return {placeholder: text} for a run of scenario in mode (lockstep, realtime, external)."""
+def placeholder_values(namespace: str, scenario, scenario_file: Path, mode: str,
+                       readers: dict = None) -> dict:
+    """Return {placeholder: text} for a run of scenario in mode (lockstep, realtime, external).
+
+    readers: {'odom': n, 'clock': n} subscriptions of the run's nodes
+    (ship_sil.run.launch.plant_readers); 1 each when not given.
+    """
+    readers = readers or {'odom': 1, 'clock': 1}
     return {'python': sys.executable, 'namespace': namespace, 'scenario': str(scenario_file),
             'control_rate': f'{scenario.control_rate:g}', 'duration': f'{scenario.duration:g}',
-            'use_sim_time': 'false' if mode == 'external' else 'true',
+            'use_sim_time': 'false' if mode == 'external' else 'true', 'mode': mode,
+            'odom_subscribers': str(readers['odom']), 'clock_subscribers': str(readers['clock']),
             **dict(zip(('datum_lat', 'datum_lon'), (f'{v!r}' for v in datum_of(scenario))))}
 
 

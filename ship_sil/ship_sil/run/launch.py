@@ -51,6 +51,9 @@ RECORDED_ENVIRONMENT = ((TOPIC_CURRENT, 'geometry_msgs/msg/TwistStamped'),
 #: Recorded when the plant has thrusters: their setpoints and states, one message per step.
 RECORDED_THRUSTERS = ((TOPIC_THRUSTER_SETPOINTS, 'sensor_msgs/msg/JointState'),
                       (TOPIC_THRUSTER_STATES, 'sensor_msgs/msg/JointState'))
+#: Recorded, when published, from a lockstep plant of another project
+#: (docs/plant_interface.md): its actuators' states.
+RECORDED_FOREIGN_PLANT = ((TOPIC_THRUSTER_STATES, 'sensor_msgs/msg/JointState'),)
 #: Transient-local topics (published once per run).
 LATCHED = {TOPIC_REFERENCE_PATH}
 #: Recorded in external mode too: the NMEA driver's counters (an empty channel with other
@@ -70,6 +73,9 @@ SIM_TIME_NODES = {'lockstep': (), 'realtime': ('controller',), 'external': ()}
 #: /clock subscriptions each node makes itself (the plant's clock_subscribers gate counts them
 #: together with the time sources of SIM_TIME_NODES).
 CLOCK_SUBSCRIPTIONS = {'planner': 1, 'controller': 0, 'recorder': 1}
+#: How long the other nodes may go on waiting after a lockstep plant of another project
+#: exited with code 0 before the run fails (they finish within a second of its end) [s].
+EARLY_EXIT_GRACE = 5.0
 #: How long the processes of a run may take to stop after SIGINT before they are killed [s].
 STOP_TIMEOUT = 15.0
 #: Time bases of a run: the simulated plant in lockstep or paced to the wall clock, or an
@@ -80,7 +86,7 @@ MODES = ('lockstep', 'realtime', 'external')
 def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path = None,
                     custom_data: dict = None, report_timing: bool = False,
                     foreign_controller: bool = False, live: dict = None,
-                    visuals: bool = True) -> dict:
+                    visuals: bool = True, foreign_plant: bool = False) -> dict:
     """Return {node: {parameter: value}} for a run of scenario s in mode (one of MODES).
 
     In external mode there is no simulated plant and no /clock: the other nodes run on the
@@ -89,7 +95,10 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
     --controller CMD): its parameters are its own; its diagnostics are recorded if it
     publishes them, and nothing waits for them. live: the recorder's Foxglove server
     ({'live_address': 'HOST:PORT', 'live_rate': Hz}), None for none. visuals: the recorder
-    makes, publishes and records travelled_path and markers.
+    makes, publishes and records travelled_path and markers. foreign_plant: the plant is a
+    lockstep plant of another project (run_sil.py --plant CMD --plant-clock sim,
+    docs/plant_interface.md): the recorder judges its stamps and records its optional
+    topics; the scenario's disturbances, odometry model and thrusters are its business.
     """
     if mode not in MODES:
         raise ValueError(f'mode must be one of {MODES}, got {mode!r}')
@@ -98,25 +107,24 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
     # The project's controller with the robust law publishes its estimate.
     robust = s.controller.law == 'robust' and not foreign_controller
     sim_time = mode != 'external'  # a simulated plant owns /clock
+    readers = plant_readers(record, mode, foreign_controller)
 
     def uses_sim_time(node):
         return node in SIM_TIME_NODES[mode] and not (foreign_controller and
                                                      node == 'controller')
 
-    clock_readers = {n: c + uses_sim_time(n) for n, c in CLOCK_SUBSCRIPTIONS.items()}
     common = {'control_rate': s.control_rate, 'duration': s.duration}
     params = {
         'plant': {
             **common, 'substeps': s.plant_substeps, 'mode': mode,
             'report_timing': report_timing,
-            'odom_subscribers': 1 + rec, 'seed': s.seed,
+            'odom_subscribers': readers['odom'], 'seed': s.seed,
             'ready_nodes': ','.join(['planner'] + ['recorder'] * rec),
             'truth_subscribers': rec if s.odometry.active else 0,
             'status_subscribers': rec,
             'environment_subscribers': rec,
             'thruster_subscribers': rec if s.thrusters.count else 0,
-            'clock_subscribers': sum(n for node, n in clock_readers.items()
-                                     if record or node != 'recorder'),
+            'clock_subscribers': readers['clock'],
             **parameter_overrides('model.', s.plant_hull),  # the true hull (mismatch)
             **parameter_overrides('initial_state.', s.initial_state),
             **parameter_overrides('disturbance.', s.disturbance),
@@ -153,18 +161,21 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
         topics = list(RECORDED) if sim_time else \
             [t for t in RECORDED if t[0] not in (TOPIC_CLOCK, TOPIC_PLANT_STATUS)] + \
             list(RECORDED_EXTERNAL)
-        if sim_time and s.odometry.active:
+        optional = {TOPIC_DIAGNOSTICS} if foreign_controller else set()
+        if foreign_plant:  # its own model: what it may publish besides odom and /clock
+            topics += RECORDED_FOREIGN_PLANT
+            optional |= {t for t, _ in RECORDED_FOREIGN_PLANT} | {TOPIC_PLANT_STATUS}
+        if sim_time and s.odometry.active and not foreign_plant:
             topics.append((TOPIC_TRUTH, 'nav_msgs/msg/Odometry'))
         if robust:
             topics += RECORDED_ROBUST
         if route:
             topics += RECORDED_ROUTE
-        if sim_time:
+        if sim_time and not foreign_plant:
             on = (s.disturbance.current.active, s.disturbance.wind.active)
             topics += [t for t, active in zip(RECORDED_ENVIRONMENT, on) if active]
             if s.thrusters.count:
                 topics += RECORDED_THRUSTERS
-        optional = {TOPIC_DIAGNOSTICS} if foreign_controller else set()
         params['recorder'] = {
             'use_sim_time': uses_sim_time('recorder'),
             'topics': [f'{name}|{tp}' + '|optional' * (name in optional) +
@@ -173,7 +184,26 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
             'output': str(bag), 'announce_ready': sim_time,
             'custom_data': json.dumps(custom_data or {}),
         }
+        if foreign_plant:  # judge its stamps (ship_sil.run.plant_check)
+            params['recorder'].update(check_plant=True, **common)
     return params
+
+
+def plant_readers(record: bool, mode: str, foreign_controller: bool = False) -> dict:
+    """Return how many subscriptions of odom and /clock the run's nodes make.
+
+    {'odom': n, 'clock': n}: what a plant waits for before sample 0 (the built-in plant's
+    odom_subscribers and clock_subscribers; a plant of another project gets them as
+    {odom_subscribers} and {clock_subscribers}). A foreign controller counts one odom
+    reader; its /clock reader, if it has one, is not counted (the plant's probe covers it).
+    """
+    def uses_sim_time(node):
+        return node in SIM_TIME_NODES[mode] and not (foreign_controller and
+                                                     node == 'controller')
+
+    clock = sum(n + uses_sim_time(node) for node, n in CLOCK_SUBSCRIPTIONS.items()
+                if record or node != 'recorder')
+    return {'odom': 1 + bool(record), 'clock': clock}
 
 
 def _nested(flat: dict) -> dict:
@@ -208,12 +238,16 @@ class SilRun:
 
     def __init__(self, params: dict, env: dict, namespace: str, log_dir: Path,
                  log_level: str = 'info', start_order: str = 'recorder,planner,controller,plant',
-                 start_delay: float = 0.0, commands: dict = None, in_process: bool = False):
+                 start_delay: float = 0.0, commands: dict = None, in_process: bool = False,
+                 foreign_plant: bool = False):
         """Prepare a run; commands ({'plant' or 'controller': argv}) replace those nodes.
 
         A command given for the plant is a vessel driver, one for the controller a controller
         of another project (docs/controller_interface.md): each runs until it is stopped, as
-        the recorder does, and exiting before fails the run.
+        the recorder does, and exiting before fails the run. With foreign_plant the plant's
+        command is a lockstep plant of another project (docs/plant_interface.md): a node of
+        the loop, which finishes by itself after the last step; exiting with code 0 while the
+        others still wait for it fails the run after EARLY_EXIT_GRACE seconds.
         in_process: run every node in one process (ship_sil.run.inprocess, lockstep only), which
         is then the run's one loop process, named ``sil``, and speaks the recorder's protocol.
         """
@@ -224,6 +258,10 @@ class SilRun:
             self.params[name] = {}
         #: Processes that run until they are stopped; one that exits by itself fails the run.
         self.services = set() if in_process else {'recorder'} | set(self.commands)
+        self.foreign_plant = foreign_plant and 'plant' in self.commands
+        if self.foreign_plant:
+            self.services.discard('plant')
+        self.plant_exited = None  # monotonic time a foreign plant was seen to exit with 0
         self.env = env
         self.namespace = namespace
         self.log_dir = Path(log_dir)
@@ -307,14 +345,33 @@ class SilRun:
         the plant) that exits at all before it is told to, fails the run.
         """
         done = all(self.procs[n].poll() == 0 for n in self.loop_nodes())
+        if self.foreign_plant and not done and self.procs['plant'].poll() == 0:
+            now = time.monotonic()
+            self.plant_exited = self.plant_exited or now
+            if now - self.plant_exited > EARLY_EXIT_GRACE:
+                waiting = [n for n in self.loop_nodes() if self.procs[n].poll() is None]
+                raise RunFailed(f'{self.label("plant")} (pid {self.procs["plant"].pid}) exited '
+                                f'with code 0 before the end of the run ({", ".join(waiting)} '
+                                f'still waiting for it {EARLY_EXIT_GRACE:g} s later; '
+                                f'{self.tail("plant")})')
         for name, proc in self.procs.items():
             rc = proc.poll()
             if rc not in (None, 0) or (name in self.services and rc is not None and not done):
                 stopped = [n for n in self.procs if n != name and self.process_state(n)]
                 also = f'; {", ".join(stopped)} had been stopped (SIGSTOP)' if stopped else ''
-                raise RunFailed(f'{name} (pid {proc.pid}) exited with {describe_exit(rc)} '
+                raise RunFailed(f'{self.label(name)} (pid {proc.pid}) exited with '
+                                f'{describe_exit(rc)} '
                                 f'({self.tail(name)}){also}')
         return True if done else None
+
+    def label(self, name: str) -> str:
+        """Return how lines name a node: 'plant', or 'plant (command: ...)' for a command."""
+        argv = self.commands.get(name)
+        if not argv:
+            return name
+        words = [Path(argv[0]).name] + list(argv[1:])
+        short = ' '.join(words[:3]) + (' ...' if len(words) > 3 else '')
+        return f'{name} (command: {short})'
 
     def tail(self, name: str, lines: int = 3) -> str:
         """Return the last lines of a node's log, for error messages."""
@@ -338,6 +395,8 @@ class SilRun:
         for name in self.logs:
             path = self.log_dir / f'{name}.log'
             for line in path.read_text(errors='replace').splitlines():
+                if name == 'plant' and self.foreign_plant:
+                    continue  # another project's log: nothing in it is the SIL's count
                 if 'finished with' in line:
                     text = line.split('finished with', 1)[1].strip()
                     out['warnings'].append(f'{name}: {text}')
@@ -431,7 +490,8 @@ class SilRun:
         stopped = [n for n in why if name is None and n in self.procs and self.process_state(n)]
         if stopped and node not in stopped:
             node = stopped[0]
-        return f'the {node} stopped answering{self.process_state(name or node)}: {why[node]}'
+        return f'the {self.label(node)} stopped answering{self.process_state(name or node)}: ' \
+            f'{why[node]}'
 
 
 def wait_for_publisher(topic: str, timeout: float) -> bool:
