@@ -95,7 +95,7 @@ class Campaign:
                 'steady_after': float(self.spec['steady_after']),
                 'bounds': self.spec['bounds'], 'lost_m': float(self.spec['lost_m']),
                 'timeout': timeout, 'in_process': in_process,
-                'controller': run.get('controller', 'paper'),
+                'controller': run.get('controller', 'paper'), 'plant': run.get('plant', 'sim'),
                 'engine': engine or self.engine, 'campaign': str(self.out.resolve())}
 
     def verify_dir(self, run_id: str) -> Path:

@@ -76,6 +76,14 @@ def main(argv) -> int:
             raise SpecError(f"--engine offline: runs the project's laws only, and the spec "
                             f'names a controller of another project ({foreign[0]!r}); use '
                             f'--engine sil, or leave controller out of the grid')
+        plants = sorted({r.get('plant', 'sim') for r in runs} - {'sim'})
+        if plants and args.engine == 'offline':
+            raise SpecError(f"--engine offline: runs the project's plant only, and the spec "
+                            f'names a simulator of another project ({plants[0]!r}); use '
+                            f'--engine sil, or leave plant out of the grid')
+        if plants and args.in_process:
+            raise SpecError("--in-process: runs the project's nodes only, and the spec names "
+                            'a simulator of another project; drop --in-process')
         out = (args.out or ROOT / 'campaigns' / spec['name']).resolve()
         campaign = Campaign(spec, runs, out, args.engine)
         if args.dry_run:

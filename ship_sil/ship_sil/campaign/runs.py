@@ -54,16 +54,18 @@ def run_one(task: dict) -> dict:
         return {'id': task['id'], 'status': 'interrupted', 'reason': 'not started',
                 'metrics': {}, 'wall_s': 0.0}
     if task.get('engine', 'sil') == 'offline':
-        if task.get('controller', 'paper') != 'paper':
+        if task.get('controller', 'paper') != 'paper' or task.get('plant', 'sim') != 'sim':
             return _write(run_dir, {'id': task['id'], 'status': 'failed', 'metrics': {},
                                     'engine': 'offline', 'reason': 'offline: the offline engine '
-                                    "runs the project's laws only; run this controller with "
-                                    '--engine sil'}, t0)
+                                    "runs the project's laws and plant only; run this "
+                                    'controller or plant with --engine sil'}, t0)
         return _write(run_dir, _run_offline(task, run_dir), t0)
     cmd = [sys.executable, str(ROOT / 'scripts' / 'run_sil.py'), '--scenario',
            str(run_dir / 'scenario.yaml'), '--out', str(bag), '--overwrite', '--log-dir',
            str(run_dir / 'logs'), '--controller', task.get('controller', 'paper')] + \
         ['--in-process'] * bool(task.get('in_process'))
+    if task.get('plant', 'sim') != 'sim':  # a simulator of another project, in lockstep
+        cmd += ['--plant', task['plant'], '--plant-clock', 'sim']
     result = {'id': task['id'], 'status': 'failed', 'reason': '', 'metrics': {}}
     env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}  # a domain per run
     try:

@@ -31,6 +31,11 @@ law, or the command line of a controller of another project); a campaign so comp
 controllers on the same scenarios. The scenario's own ``controller`` mapping (``law``,
 ``robust``) is set with dotted fields as any other (``controller.law``).
 
+The grid (or a random choice) may name ``plant`` too: ``sim``, the project's simulated plant
+(the default), or the command line of a simulator of another project, run as run_sil.py's
+``--plant CMD --plant-clock sim`` (docs/plant_interface.md); a campaign so runs the same
+scenarios against another simulator. The offline engine refuses a spec that names one.
+
 :func:`load_spec` validates it (one :class:`SpecError` naming the key and the fix) and
 :func:`expand` turns it into the list of runs: run i gets the base scenario with its
 overrides and ``seed = scenario seed + i`` (every random process of the run).
@@ -48,6 +53,8 @@ DISTRIBUTIONS = ('uniform', 'loguniform', 'normal', 'choice')
 BOUNDS = {'position_m': 0.1, 'heading_rad': 0.05}  # the verdict's bounds and their defaults
 #: The field of a grid or a random choice that picks the controller, not a scenario field.
 CONTROLLER = 'controller'
+#: The field that picks the plant: sim, or a simulator of another project's command line.
+PLANT = 'plant'
 #: The field that picks the vessel, set before the others (they may be its thrusters').
 VESSEL = 'vessel'
 #: What a vessel brings to a scenario (ship_sil.scenario.vessel_defaults).
@@ -248,10 +255,15 @@ def expand(spec: dict, spec_dir: Path) -> list:
             if not isinstance(controller, str) or not controller.strip():
                 raise SpecError(f'{CONTROLLER}: expected paper or a command line (run_sil.py '
                                 f'--controller), got {controller!r}')
+            plant = overrides.get(PLANT, 'sim')
+            if not isinstance(plant, str) or not plant.strip() or plant == 'external':
+                raise SpecError(f'{PLANT}: expected sim or the command line of a simulator '
+                                f'(run_sil.py --plant CMD --plant-clock sim), got {plant!r}')
             if VESSEL in overrides:
                 _set_vessel(data, overrides[VESSEL])
             for field, value in overrides.items():
-                if field not in (CONTROLLER, VESSEL) and not _set_actuator(data, field, value):
+                if field not in (CONTROLLER, PLANT, VESSEL) and \
+                        not _set_actuator(data, field, value):
                     _set(data, field, value)
             data['seed'] = int(base.get('seed', 0)) + i
             data['name'] = f'{spec["name"]}_{i:04d}'
@@ -267,7 +279,8 @@ def expand(spec: dict, spec_dir: Path) -> list:
                                 f'no sample to judge: {which} {scenario.duration:g} s (the last '
                                 f'sample at {last:g} s); make it smaller than the duration')
             runs.append({'id': f'{i:04d}', 'overrides': overrides,
-                         'scenario': scenario.to_dict(), 'controller': controller})
+                         'scenario': scenario.to_dict(), 'controller': controller,
+                         'plant': plant})
     return runs
 
 
