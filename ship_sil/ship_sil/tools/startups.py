@@ -7,6 +7,10 @@ every order and late. A run counts as clean when it exits 0 (or the given exit c
 every step's odometry and command in its bag. It prints one line per run and a summary (clean
 runs, stalls, other failures, bring-up p50 and max) and writes the numbers as JSON. Nothing is
 asserted: a measurement of the start-up handshake (ship_ros_common.startup), not a test.
+
+``--plant CMD`` runs a simulator of another project as the plant (run_sil.py's ``--plant CMD
+--plant-clock sim``, docs/plant_interface.md), whose own start-up then is the one measured
+against the SIL's nodes.
 """
 
 import argparse
@@ -30,6 +34,8 @@ def parse_args(argv):
     p.add_argument('--runs', type=int, default=100, help='how many runs (default 100)')
     p.add_argument('--duration', type=float, default=1.0, help='sim seconds per run (1)')
     p.add_argument('--controller', default='paper', help='as run_sil.py --controller')
+    p.add_argument('--plant', default='sim', help='sim (default), or the command line of a '
+                   'simulator of another project (as run_sil.py --plant CMD --plant-clock sim)')
     p.add_argument('--realtime', action='store_true', help='as run_sil.py --realtime')
     p.add_argument('--expect', type=int, default=0, help='the exit code of a clean run (0)')
     p.add_argument('--json', type=Path, default=ROOT / 'log' / 'startups.json',
@@ -44,6 +50,8 @@ def one_run(i: int, order: str, delay: float, args, out: Path) -> dict:
            f'{args.duration:g}', '--controller', args.controller, '--start-order', order,
            '--start-delay', f'{delay:g}', '--out', str(bag), '--log-dir', str(out / 'logs')] + \
         ['--realtime'] * args.realtime
+    if args.plant != 'sim':
+        cmd += ['--plant', args.plant, '--plant-clock', 'sim']
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=300)
     counts = {m.group(1): int(m.group(2)) for m in re.finditer(
         r'^\s+/ship/(odom|cmd_wrench)\s+(\d+) messages recorded', proc.stdout, re.M)}
@@ -80,7 +88,7 @@ def main(argv) -> int:
                'stalled': sum(r['stalled'] for r in results),
                'bring_up_p50_s': statistics.median(ups) if ups else None,
                'bring_up_max_s': max(ups) if ups else None, 'controller': args.controller,
-               'realtime': args.realtime}
+               'plant': args.plant, 'realtime': args.realtime}
     print(f'startups: {summary["clean"]} of {summary["runs"]} clean, {summary["stalled"]} '
           f'stalled; bring-up p50 {summary["bring_up_p50_s"]} s, max '
           f'{summary["bring_up_max_s"]} s')
