@@ -8,8 +8,9 @@ Read statically from the sources (every import statement, at any depth, by ``ast
 * the numeric cores import no rclpy and no message package;
 * each package's ``package.xml`` lists exactly the packages its code imports (no more, no
   fewer), and its ``setup.py`` installs every Python package folder it has;
-* the example controllers of other projects (``examples/``) import rclpy, message packages
-  and themselves only: nothing of the SIL's Python code (docs/controller_interface.md).
+* the example controllers and plants of other projects (``examples/``) import rclpy, message
+  packages and themselves only (the plant PyYAML too): nothing of the SIL's Python code
+  (docs/controller_interface.md, docs/plant_interface.md).
 """
 
 import ast
@@ -25,8 +26,11 @@ PACKAGES = ('ship_core', 'ship_ros_common', 'ship_plant', 'ship_planner', 'ship_
 BOAT = ('ship_controller', 'ship_planner', 'ship_vessel_driver', 'ship_allocator')
 FOUNDATION = ('ship_core', 'ship_ros_common')
 SIMULATION = ('ship_plant', 'ship_sil')
-#: Packages of other projects' controllers, in examples/.
-EXAMPLES = ('los_autopilot', 'faulty_controller')
+#: Packages of other projects' controllers and plants, in examples/.
+EXAMPLES = ('los_autopilot', 'faulty_controller', 'twin_hull_plant')
+#: Libraries an example may use besides the standard library, ROS and message packages: the
+#: plant reads the scenario file ({scenario}, YAML).
+EXAMPLE_LIBRARIES = {'twin_hull_plant': {'yaml'}}
 #: Modules that are numeric cores: no rclpy, no message package (everything of ship_core).
 CORES = {
     'ship_plant': ('plant', 'environment', 'mismatch'),
@@ -120,7 +124,7 @@ def test_numeric_cores_import_no_ros(pkg):
 @pytest.mark.parametrize('pkg', EXAMPLES)
 def test_example_controllers_import_nothing_of_the_sil(pkg):
     for f in sources(pkg):
-        bad = imports_of(f) - STDLIB - ROS - {pkg}
+        bad = imports_of(f) - STDLIB - ROS - {pkg} - EXAMPLE_LIBRARIES.get(pkg, set())
         assert not bad, f'{f.relative_to(ROOT)} imports {sorted(bad)}'
     assert sources(pkg), pkg
 
