@@ -2,6 +2,7 @@
 """Benchmark the SIL: lockstep speed against the middleware floor, loss, real-time latency.
 
 Usage: python scripts/bench.py [--quick] [--json FILE] [--profile]
+       python scripts/bench.py --plants [--plant CMD] [--pairs N] [--duration S]
 
 Measures, in one run on this machine:
 
@@ -18,6 +19,10 @@ Measures, in one run on this machine:
 5. with ``--allocator-hop``: what a node between the controller and the plant (the boat-side
    allocator run in the SIL's loop) would add to every lockstep step: the ping-pong round
    trip against the same loop through a third process, in alternating pairs.
+6. with ``--plants``: only the lockstep loop with the built-in plant and with a plant of
+   another project (``--plant CMD``, run as ``--plant CMD --plant-clock sim``; default the
+   example ``examples/twin_hull_plant``), in alternating pairs of the same ``paper`` run:
+   steps per second of each (median over the pairs) and their ratio.
 
 Prints a table and writes the numbers as JSON (default: log/bench.json). Nothing is asserted:
 this is a measurement, not a test. ``--quick`` shortens every part (for a smoke check).
@@ -127,9 +132,23 @@ def main() -> int:
     p.add_argument('--profile', action='store_true', help='also profile a lockstep run')
     p.add_argument('--allocator-hop', action='store_true',
                    help='only measure the cost of one more process in the loop (3 pairs)')
+    p.add_argument('--plants', action='store_true',
+                   help='only step the lockstep loop with the built-in plant and with --plant '
+                        'CMD, in alternating pairs; print steps/s of each and their ratio')
+    p.add_argument('--plant', default=EXAMPLE_PLANT, metavar='CMD',
+                   help='with --plants: the plant of another project (default: the example '
+                        'twin_hull_plant)')
+    p.add_argument('--pairs', type=int, default=3, help='with --plants: pairs of runs (3)')
+    p.add_argument('--duration', type=float, default=60.0,
+                   help='with --plants: sim seconds per run (60)')
     args = p.parse_args()
     if args.allocator_hop:
         return allocator_hop(1000 if args.quick else 5000)
+    if args.plants:
+        if args.pairs < 1 or not args.duration > 0:
+            print('bench: --pairs must be at least 1 and --duration positive', file=sys.stderr)
+            return 2
+        return plants(args.plant, args.pairs, 10.0 if args.quick else args.duration, args.json)
     duration = ['--duration', '30'] if args.quick else []
     results = {'machine': {'cpu': cpu_model(), 'cores': os.cpu_count(),
                            'python': platform.python_version()}}
@@ -161,6 +180,43 @@ def main() -> int:
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(results, indent=2) + '\n')
     print(f'bench: results written to {args.json}')
+    return 0
+
+
+#: The example plant of another project as --plant CMD (docs/plant_interface.md).
+EXAMPLE_PLANT = ('{python} -m twin_hull_plant.node --ros-args -r __ns:={namespace} '
+                 '--params-file '
+                 f'{_env.ROOT / "examples/twin_hull_plant/config/twin_hull_plant.yaml"} '
+                 '-p scenario:={scenario} -p mode:={mode} '
+                 '-p odom_subscribers:={odom_subscribers} '
+                 '-p clock_subscribers:={clock_subscribers}')
+
+
+def plants(command: str, pairs: int, duration: float, json_path: Path) -> int:
+    """Print the lockstep steps/s with the built-in plant and with command, alternating."""
+    rows = []
+    with tempfile.TemporaryDirectory(prefix='ship-bench-plants-') as tmp:
+        for i in range(pairs):
+            row = {}
+            for label, extra in (('built-in', []),
+                                 ('foreign', ['--plant', command, '--plant-clock', 'sim'])):
+                r = run_sil(['--duration', f'{duration:g}', *extra, '--out',
+                             str(Path(tmp) / f'{label}{i}')])
+                row[label] = r['stepping_s'] and round(duration * 50 / r['stepping_s'], 1)
+            rows.append(row)
+            print(f'pair {i + 1}: built-in plant {row["built-in"]:.0f} steps/s, plant of '
+                  f'another project {row["foreign"]:.0f} steps/s '
+                  f'({row["foreign"] / row["built-in"]:.2f} x)', flush=True)
+    built_in = statistics.median(r['built-in'] for r in rows)
+    foreign = statistics.median(r['foreign'] for r in rows)
+    print(f'lockstep, paper at 50 Hz, {duration:g} s per run, {pairs} pairs: built-in plant '
+          f'{built_in:.0f} steps/s, plant of another project {foreign:.0f} steps/s (median); '
+          f'ratio {foreign / built_in:.2f}')
+    json_path.parent.mkdir(parents=True, exist_ok=True)
+    json_path.write_text(json.dumps({'plants': {'command': command, 'duration_s': duration,
+                                                'pairs': rows, 'built_in_steps_s': built_in,
+                                                'foreign_steps_s': foreign,
+                                                'ratio': foreign / built_in}}, indent=2) + '\n')
     return 0
 
 
