@@ -314,6 +314,7 @@ def run(args) -> int:
         'command_line': ' '.join(['scripts/run_sil.py', *sys.argv[1:]]),
         'mode': mode,
         'plant': args.plant,
+        'plant_clock': args.plant_clock,
         'controller': args.controller,
     }
     live = None
