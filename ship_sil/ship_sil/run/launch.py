@@ -365,9 +365,13 @@ class SilRun:
         return True if done else None
 
     def label(self, name: str) -> str:
-        """Return how lines name a node: 'plant', or 'plant (command: ...)' for a command."""
+        """Return how lines name a node: its name, 'plant (command: ...)' for a foreign plant.
+
+        A simulator of another project is named with its command, since its node's name is
+        its own; the other nodes keep the names their lines always had.
+        """
         argv = self.commands.get(name)
-        if not argv:
+        if not argv or not (name == 'plant' and self.foreign_plant):
             return name
         words = [Path(argv[0]).name] + list(argv[1:])
         short = ' '.join(words[:3]) + (' ...' if len(words) > 3 else '')
