@@ -51,6 +51,21 @@ def read_mcap(bag: Path) -> dict:
     return out
 
 
+def run_campaign(spec: Path, out: Path, *args):
+    """Run scripts/campaign.py spec --out out with args; return the CompletedProcess."""
+    return subprocess.run([sys.executable, 'scripts/campaign.py', str(spec), '--out', str(out),
+                           *map(str, args)], cwd=ROOT, capture_output=True, text=True,
+                          timeout=600)
+
+
+def campaign_rows(spec: Path, out: Path) -> list:
+    """Run a campaign (one worker) that must succeed; return its results.csv as row dicts."""
+    proc = run_campaign(spec, out, '--workers', 1)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    table = (out / 'results.csv').read_text().splitlines()
+    return [dict(zip(table[0].split(','), line.split(','))) for line in table[1:]]
+
+
 def published_counts(bag: Path) -> dict:
     """Return {topic: count} that the nodes logged as published at the end of the run."""
     counts = {}

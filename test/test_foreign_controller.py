@@ -12,7 +12,7 @@ import sys
 
 from conftest import ROOT
 import pytest
-from sil_helpers import read_mcap, run_sil
+from sil_helpers import campaign_rows, read_mcap, run_campaign, run_sil
 from test_vessel import run_against_emulator
 
 pytestmark = pytest.mark.ros
@@ -185,19 +185,12 @@ def test_a_campaign_compares_controllers(tmp_path):
     spec = tmp_path / 'cmp.yaml'
     spec.write_text(f'name: cmp\nscenario: paper\nsteady_after: 5\n'
                     f'grid:\n  duration: [10.0]\n  controller: [paper, {json.dumps(LOS)}]\n')
-    proc = subprocess.run([sys.executable, 'scripts/campaign.py', str(spec), '--out',
-                           tmp_path / 'out', '--workers', '1'], cwd=ROOT, capture_output=True,
-                          text=True, timeout=600)
-    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
-    table = (tmp_path / 'out' / 'results.csv').read_text().splitlines()
-    assert len(table) == 3 and 'controller' in table[0]
-    rows = [dict(zip(table[0].split(','), line.split(','))) for line in table[1:]]
+    rows = campaign_rows(spec, tmp_path / 'out')
+    assert len(rows) == 2 and 'controller' in rows[0]
     assert all(r['status'] == 'ok' for r in rows), rows
     # Different controllers, different runs.
     assert rows[0]['tau_u_rms_n'] != rows[1]['tau_u_rms_n']
-    proc = subprocess.run([sys.executable, 'scripts/campaign.py', str(spec), '--out',
-                           tmp_path / 'offline', '--engine', 'offline'], cwd=ROOT,
-                          capture_output=True, text=True, timeout=600)
+    proc = run_campaign(spec, tmp_path / 'offline', '--engine', 'offline')
     # The offline engine runs the project's laws only: the spec is refused before any run.
     assert proc.returncode == 2 and proc.stderr.count('\n') == 1, proc.stderr
     assert "--engine offline: runs the project's laws only" in proc.stderr

@@ -13,7 +13,7 @@ import sys
 
 from conftest import ROOT
 import pytest
-from sil_helpers import read_mcap, run_sil
+from sil_helpers import campaign_rows, read_mcap, run_campaign, run_sil
 
 pytestmark = pytest.mark.ros
 
@@ -140,21 +140,13 @@ def test_a_campaign_names_the_foreign_plant_and_the_offline_engine_refuses_it(tm
     spec = tmp_path / 'plants.yaml'
     spec.write_text(f'name: plants\nscenario: paper\nsteady_after: 2\n'
                     f'grid:\n  duration: [3.0]\n  plant: [sim, {json.dumps(PLANT)}]\n')
-    proc = subprocess.run([sys.executable, 'scripts/campaign.py', str(spec), '--out',
-                           tmp_path / 'out', '--workers', '1'], cwd=ROOT, capture_output=True,
-                          text=True, timeout=600)
-    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
-    table = (tmp_path / 'out' / 'results.csv').read_text().splitlines()
-    header = table[0].split(',')
-    rows = [dict(zip(header, line.split(','))) for line in table[1:]]
-    assert [r['status'] for r in rows] == ['ok', 'ok'] and 'plant' in header, rows
+    rows = campaign_rows(spec, tmp_path / 'out')
+    assert [r['status'] for r in rows] == ['ok', 'ok'] and 'plant' in rows[0], rows
     assert rows[0]['plant'] == 'sim' and 'twin_hull_plant' in rows[1]['plant']
     # Another hull, another run.
     assert rows[0]['tau_u_rms_n'] != rows[1]['tau_u_rms_n']
     check_loop(tmp_path / 'out' / 'runs' / '0001' / 'bag', 150)
-    proc = subprocess.run([sys.executable, 'scripts/campaign.py', str(spec), '--out',
-                           tmp_path / 'offline', '--engine', 'offline'], cwd=ROOT,
-                          capture_output=True, text=True, timeout=600)
+    proc = run_campaign(spec, tmp_path / 'offline', '--engine', 'offline')
     assert proc.returncode == 2 and proc.stderr.count('\n') == 1, proc.stderr
     assert "--engine offline: runs the project's plant only" in proc.stderr
     assert not (tmp_path / 'offline').exists()
