@@ -3,10 +3,14 @@
 
 Usage: python scripts/run_tests.py [pytest arguments]
 
-The first run sets up the project-local environment (see scripts/_env.py). Exits non-zero when
-a test fails or when no test ran at all.
+The first run sets up the project-local environment (see scripts/_env.py). The tests run in
+one pytest-xdist worker per core (at most 4), each test file in one worker (``-n N --dist
+loadfile``; every test that starts ROS 2 processes has a ROS domain of its own); ``-n 0``
+runs them in this process (as does an environment without pytest-xdist). Exits non-zero
+when a test fails or when no test ran at all.
 """
 
+import importlib.util
 import os
 from pathlib import Path
 import subprocess
@@ -18,7 +22,11 @@ import _env  # noqa: E402
 
 def main() -> int:
     kind = _env.ensure()
-    cmd = [sys.executable, '-m', 'pytest', '-ra', '-p', 'no:cacheprovider', *sys.argv[1:]]
+    args = sys.argv[1:]
+    chosen = any(a == '-n' or a.startswith(('-n', '--numprocesses')) for a in args)
+    workers = [] if chosen or importlib.util.find_spec('xdist') is None else \
+        ['-n', str(max(1, min(os.cpu_count() or 1, 4))), '--dist', 'loadfile']
+    cmd = [sys.executable, '-m', 'pytest', '-ra', '-p', 'no:cacheprovider', *workers, *args]
     env = dict(os.environ, ROS_PYTHON_CHECK_FIELDS='1', PYTHONDONTWRITEBYTECODE='1')
     print(f'run_tests: environment: {kind}; {" ".join(cmd[2:])}', flush=True)
     rc = subprocess.call(cmd, cwd=_env.ROOT, env=env)

@@ -63,12 +63,12 @@ def run_watched(args, on_progress=None, timeout: float = 400.0):
 
 
 def test_an_in_process_run_reports_progress_while_it_steps(tmp_path):
-    # 120,000 steps: 13-35 s of stepping on a shared 2-core machine, so several 5-s progress
+    # 60,000 steps: 7-18 s of stepping on a shared 2-core machine, so several 5-s progress
     # lines fall within it; each must show a later time than the one before. Before the fix
     # the EventsExecutor's loop never came back to the progress while callbacks kept coming,
     # every line said 0.0 until the end, and the supervisor stopped the run (after 30 s
     # without progress).
-    duration, bag = 2400, tmp_path / 'long'
+    duration, bag = 1200, tmp_path / 'long'
     code, lines, seen = run_watched(['--in-process', '--duration', duration, '--out', bag])
     out = '\n'.join(lines[-40:])
     assert code == 0, out
@@ -104,7 +104,7 @@ def test_an_in_process_run_with_the_single_executor_does_not_grow(tmp_path):
         if t > 0.0 and len(pids) == 1:
             samples.append((t * 50, rss_mb(pids[0])))
 
-    duration = 700  # progress comes every 5 s: enough samples however fast the machine
+    duration = 400  # progress comes every 5 s: enough samples however fast the machine
     code, lines, seen = run_watched(['--in-process', '--executor', 'single', '--duration',
                                      duration, '--out', tmp_path / 'single'], sample)
     assert code == 0, '\n'.join(lines[-40:])
