@@ -59,6 +59,12 @@ def parse(argv):
                    help='instrumental-variable iterations (default 3)')
     p.add_argument('--no-current', action='store_true',
                    help='fit no current (default: a constant current, a nuisance parameter)')
+    p.add_argument('--output-error', action='store_true',
+                   help='refine the regression by output error (the coefficients whose '
+                        'simulation follows the recorded poses; slower)')
+    p.add_argument('--delay', type=non_negative, default=0.0, metavar='S',
+                   help='fit an input delay of up to S seconds (the actuators making the '
+                        'recorded command late), in whole periods (default 0: none)')
     p.add_argument('--max-gap', type=positive, default=0.5, metavar='S',
                    help='the longest gap in the odometry that the resampling bridges (default '
                         '0.5 s)')
@@ -163,10 +169,26 @@ def main(argv) -> int:
     structure = args.structure or report.default_structure(vessel)
     cross = vessel.hull.cross_flow if vessel.hull.cross_flow.active else None
     names = idf.STRUCTURES[structure] + (('cd',) if cross is not None else ())
+    from ship_sil.analysis import output_error as oe
+    options = {'window': args.window, 'span': args.span or None, 'iv': args.iv,
+               'current': not args.no_current, 'cross_flow': cross}
+    step = vessel.length / vessel.typical_speed / 40.0
+    recs = [r for r, _ in fit_runs]
+    delay = 0
     try:
-        fitted = idf.fit([r for r, _ in fit_runs], names, window=args.window,
-                         span=args.span or None, iv=args.iv, current=not args.no_current,
-                         cross_flow=cross)
+        if args.delay > 0:
+            top = int(round(args.delay / recs[0].period))
+            delay, fitted, _ = oe.fit_delay(recs, range(0, top + 1), vessel.length, names,
+                                            step=step, refined=15 * args.output_error,
+                                            **options)
+            recs = [idf.delayed(r, delay) for r in recs]
+            val_runs = [(idf.delayed(r, delay), p) for r, p in val_runs]
+        else:
+            fitted = idf.fit(recs, names, **options)
+        if args.output_error:
+            fitted = oe.applied(fitted, oe.refine(
+                fitted, recs, vessel.length, window=args.window, step=step,
+                cross_flow=cross, current=not args.no_current))
     except idf.FitError as exc:
         print(f'{PROG}: {exc}', file=sys.stderr)
         return 1
@@ -184,7 +206,10 @@ def main(argv) -> int:
           + (f'integrated over {args.span:g} s' if args.span else 'at the samples') +
           f', {fitted.iv_done} of {args.iv} IV iterations); {len(bags)} bags, '
           f'{resampled} resampled onto a uniform grid '
-          f'({sum(tb.dropped for tb in bags)} samples bridged)')
+          f'({sum(tb.dropped for tb in bags)} samples bridged)'
+          + ('; refined by output error' if args.output_error else '')
+          + (f'; input delay {delay} periods ({delay * recs[0].period:.3g} s)'
+             if args.delay > 0 else ''))
     for line in report.interval_lines(fitted, truth_of(bags, names)):
         print(line)
     vx, vy = fitted.current
@@ -211,7 +236,11 @@ def main(argv) -> int:
              f'{" with the cross-flow drag coefficient" if cross is not None else ""} fitted by '
              f'regression of the equations of motion (filter {args.window:g} s, '
              + (f'integrated over {args.span:g} s' if args.span else 'at the samples') +
-             f', {fitted.iv_done} instrumental-variable iterations) on the manoeuvres '
+             f', {fitted.iv_done} instrumental-variable iterations'
+             + (', refined by output error' if args.output_error else '')
+             + (f', an input delay of {delay * recs[0].period:.3g} s fitted'
+                if args.delay > 0 else '') +
+             ') on the manoeuvres '
              f'{", ".join(r.name for r, _ in fit_runs)} of the bags '
              f'{", ".join(str(b) for b in args.bags)}, with a fitted current ({vx:.4g}, '
              f'{vy:.4g}) m/s. Fit R^2 surge {fitted.r2[0]:.4f}, yaw {fitted.r2[2]:.4f}. Not '

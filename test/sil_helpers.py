@@ -10,9 +10,24 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 
+def run_log_dir(bag) -> Path:
+    """Return where the tests' runs of a bag keep their node logs: next to the bag.
+
+    (run_sil.py's own default, log/runs/<bag name>/, is shared by every bag of that name: two
+    tests' runs at once would find another run's logs there.)
+    """
+    return Path(f'{bag}.logs')
+
+
 def run_sil(*args, timeout=600, check=True):
-    """Run scripts/run_sil.py with args; return the CompletedProcess."""
-    proc = subprocess.run([sys.executable, 'scripts/run_sil.py', *map(str, args)], cwd=ROOT,
+    """Run scripts/run_sil.py with args; return the CompletedProcess.
+
+    A run that records (--out) and names no --log-dir gets run_log_dir(its bag).
+    """
+    args = [str(a) for a in args]
+    if '--out' in args[:-1] and '--log-dir' not in args:
+        args += ['--log-dir', str(run_log_dir(args[args.index('--out') + 1]))]
+    proc = subprocess.run([sys.executable, 'scripts/run_sil.py', *args], cwd=ROOT,
                           capture_output=True, text=True, timeout=timeout)
     if check:
         assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:] + \
@@ -23,13 +38,13 @@ def run_sil(*args, timeout=600, check=True):
 def node_logs(args, lines: int = 12) -> str:
     """Return the last lines of every node log of the run of run_sil.py's args (for failures).
 
-    The logs are in log/runs/<bag name>/ unless --log-dir names another directory.
+    The logs are in --log-dir's directory (run_sil gives every recording run one).
     """
     args = [str(a) for a in args]
     if '--log-dir' in args[:-1]:
         log_dir = Path(args[args.index('--log-dir') + 1])
     elif '--out' in args[:-1]:
-        log_dir = ROOT / 'log' / 'runs' / Path(args[args.index('--out') + 1]).name
+        log_dir = run_log_dir(args[args.index('--out') + 1])
     else:
         return ''
     out = []
@@ -69,7 +84,7 @@ def campaign_rows(spec: Path, out: Path) -> list:
 def published_counts(bag: Path) -> dict:
     """Return {topic: count} that the nodes logged as published at the end of the run."""
     counts = {}
-    for log in (ROOT / 'log' / 'runs' / Path(bag).name).glob('*.log'):
+    for log in run_log_dir(bag).glob('*.log'):
         for m in re.finditer(r'published ((?:\S+=\d+ ?)+)', log.read_text()):
             for item in m.group(1).split():
                 topic, n = item.split('=')

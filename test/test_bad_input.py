@@ -275,7 +275,7 @@ def test_recover_bag_refuses_an_output_name_too_long(two_second_bag, tmp_path):
     refused(proc, 'is 257 bytes long', '<name>_0.mcap')
 
 
-SCRIPTS = sorted(p.name for p in (ROOT / 'scripts').glob('*.py') if p.name != '_env.py')
+SCRIPTS = sorted(p.name for p in (ROOT / 'scripts').glob('*.py') if not p.name.startswith('_'))
 
 
 @pytest.mark.parametrize('name', SCRIPTS)

@@ -19,7 +19,7 @@ import time
 
 from conftest import ROOT
 import pytest
-from sil_helpers import published_counts, read_mcap
+from sil_helpers import published_counts, read_mcap, run_log_dir
 
 pytestmark = pytest.mark.ros
 
@@ -58,8 +58,14 @@ PROBES = {
 
 
 def run_sil(*args, timeout=180.0) -> subprocess.CompletedProcess:
-    """Run scripts/run_sil.py; on a timeout stop its whole process group, then fail."""
-    proc = subprocess.Popen([sys.executable, 'scripts/run_sil.py', *map(str, args)], cwd=ROOT,
+    """Run scripts/run_sil.py; on a timeout stop its whole process group, then fail.
+
+    A run that records (--out) and names no --log-dir gets run_log_dir(its bag).
+    """
+    args = [str(a) for a in args]
+    if '--out' in args[:-1] and '--log-dir' not in args:
+        args += ['--log-dir', str(run_log_dir(args[args.index('--out') + 1]))]
+    proc = subprocess.Popen([sys.executable, 'scripts/run_sil.py', *args], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:
@@ -93,7 +99,7 @@ def test_a_run_that_cannot_be_survived_ends_naming_why(tmp_path, name):
     scenario.write_text(f'base: paper\n{text}\n')
     bag = tmp_path / f'divergence_{name}'
     record = '--no-record' not in extra
-    log_dir = ROOT / 'log' / 'runs' / bag.name if record else tmp_path / 'logs'
+    log_dir = run_log_dir(bag) if record else tmp_path / 'logs'
     t0 = time.monotonic()
     proc = run_sil('--scenario', scenario, *extra,
                    *(('--out', bag) if record else ('--log-dir', log_dir)), timeout=120)
@@ -138,7 +144,7 @@ def test_refused_odometry_is_answered_with_zero_thrust_and_the_run_goes_on(tmp_p
     out = proc.stdout + proc.stderr
     assert proc.returncode == 0, out[-3000:]
     assert 'Traceback' not in out
-    _no_traceback(ROOT / 'log' / 'runs' / bag.name)
+    _no_traceback(run_log_dir(bag))
     msgs = read_mcap(bag)
     odom = msgs['/ship/odom']
     assert len(odom) == 200

@@ -162,7 +162,8 @@ def test_watchdog_zeroes_commands_while_the_vessel_is_gone_and_recovers(vessel_e
     plant = driver_plant(ports)
     run = subprocess.Popen([sys.executable, 'scripts/run_sil.py', '--plant', plant,
                             '--scenario', 'paper_short', '--duration', '24', '--out',
-                            tmp_path / 'bag'], cwd=ROOT, env=vessel_env,
+                            tmp_path / 'bag', '--log-dir', tmp_path / 'logs'], cwd=ROOT,
+                           env=vessel_env,
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     second = None
     try:
@@ -222,7 +223,7 @@ def test_watchdog_zeroes_commands_while_the_vessel_is_gone_and_recovers(vessel_e
           f'{len(stale)} zero commands over {gap:.2f} s, law resumed '
           f'{resumed[0] * 1e-9 - t_back:.2f} s after the restart')
     # The driver said it lost its data; the vessel got zero thrust when the run ended.
-    plant_log = (ROOT / 'log' / 'runs' / 'bag' / 'plant.log').read_text()
+    plant_log = (tmp_path / 'logs' / 'plant.log').read_text()
     assert 'no odometry: ' in plant_log and 'zero thrust sent' in plant_log
     assert emulator_report(tmp_path, 'second')['last_command'] == [0.0, 0.0]
     assert emulator_report(tmp_path, 'first')['emulator']['commands'] > 100

@@ -9,6 +9,8 @@
   ros__parameters:
     # say on sil/ready when every subscription has matched its publisher and each publishing node has answered the probe (see check_ready)
     announce_ready: false
+    # judge the plant's odom and /clock stamps (a plant of another project)
+    check_plant: false
     # JSON object stored in the bag (scenario, revision, ...)
     custom_data: '{}'
     # rclpy executor that spins the node; one of events, single

@@ -352,10 +352,11 @@ def load_scenario(name_or_file: str) -> Scenario:
     data = load_yaml_file(path, 'scenario file')
     data = {} if data is None else data
     # A vessel file named by a relative path is the scenario file's neighbour.
-    vessel = data.get('vessel') if isinstance(data, dict) else None
-    if isinstance(vessel, str) and vessel.endswith(('.yaml', '.yml')) and \
-            not FilePath(vessel).is_absolute():
-        data = {**data, 'vessel': str(path.parent / vessel)}
+    for key in ('vessel', 'model'):
+        vessel = data.get(key) if isinstance(data, dict) else None
+        if isinstance(vessel, str) and vessel.endswith(('.yaml', '.yml')) and \
+                not FilePath(vessel).is_absolute():
+            data = {**data, key: str(path.parent / vessel)}
     # Named after the file before it is built, so that its checks run once.
     if isinstance(data, dict) and 'name' not in data:
         name = ''.join(c if c.isalnum() or c in '-_' else '_' for c in path.stem)

@@ -350,7 +350,10 @@ def run(args) -> int:
         node_params.update(executor=args.executor, profile_dir=profile_dir,
                            startup_timeout=args.controller_timeout)
     run_name = bag.name if bag else f'norecord_{os.getpid()}'
-    log_dir = args.log_dir.resolve() if args.log_dir else ROOT / 'log' / 'runs' / run_name
+    log_dir = args.log_dir.resolve() if args.log_dir else claim_log_dir(run_name)
+    if not args.log_dir and log_dir.name != run_name:
+        print(f'run_sil: log/runs/{run_name}/ is in use by another run; the node logs of this '
+              f'one are in {log_dir}', flush=True)
     sil = SilRun(params, env, args.namespace, log_dir, args.log_level,
                  start_order=args.start_order, start_delay=args.start_delay,
                  commands=command, in_process=args.in_process,
@@ -605,6 +608,31 @@ def finish_bag(bag: Path, sil, code: int) -> None:
         print(f'run_sil: the recorder died and its bag could not be recovered ({exc}); '
               f'removed {bag}', file=sys.stderr)
         shutil.rmtree(bag, ignore_errors=True)
+
+
+_log_lock = None  # the open lock file of this run's log directory, held while it lives
+
+
+def claim_log_dir(run_name: str) -> Path:
+    """Return the default log directory of a run: log/runs/<run name>/, or one of its own.
+
+    Two runs of the same bag name (in different folders) at once would write their node
+    logs into one directory and read each other's counts. A run holds an exclusive flock on
+    log/runs/<run name>.lock while it lives (released by the kernel when it exits); a run
+    that finds it held takes log/runs/<run name>-<pid>/ instead.
+    """
+    import fcntl
+    global _log_lock
+    runs = ROOT / 'log' / 'runs'
+    runs.mkdir(parents=True, exist_ok=True)
+    f = open(runs / f'{run_name}.lock', 'a')
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.close()
+        return runs / f'{run_name}-{os.getpid()}'
+    _log_lock = f
+    return runs / run_name
 
 
 def foreign_publisher(topic: str, mode: str, foreign_plant: bool = False,
