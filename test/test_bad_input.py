@@ -241,8 +241,12 @@ def _damaged(src: Path, dst: Path, how: str) -> Path:
         mcap.unlink()
     elif how == 'empty_mcap':
         mcap.write_bytes(b'')
-    elif how == 'corrupt_chunk':
-        mid = len(data) // 2
+    elif how == 'corrupt_chunk':  # 400 bytes in the middle of the largest chunk's records
+        from mcap.reader import make_reader
+        with open(mcap, 'rb') as f:
+            chunk = max(make_reader(f).get_summary().chunk_indexes,
+                        key=lambda c: c.compressed_size)
+        mid = chunk.chunk_start_offset + chunk.chunk_length - chunk.compressed_size // 2 - 200
         mcap.write_bytes(data[:mid] + bytes(b ^ 0x55 for b in data[mid:mid + 400])
                          + data[mid + 400:])
     elif how == 'no_metadata':
