@@ -18,7 +18,9 @@ What ``scripts/identify_targets.py`` measures, per vessel of the library:
   configured from the fitted hull (its nominal model at the vessel's operating point), and
   from the vessel file's own; the largest distance to the path after capture (after
   :data:`vessel_targets.AFTER` s) with the fitted model within :data:`TRACKING_RATIO`
-  (1.5) times the nominal's.
+  (1.5) times the nominal's, or within :data:`TRACKING_FLOOR` (1 %) of the vessel's length:
+  where the vessel file's nominal model is the plant's own (the paper's ship) the nominal
+  error is round-off (micrometres), and no identified model can be within 1.5 times that.
 
 A vessel whose fit is no valid hull is reported so, with the fit's own one-line reason.
 """
@@ -41,6 +43,7 @@ COEFFICIENT_TOLERANCE = 0.05
 HEADING_RMS_DEG = 2.0
 SURGE_REL = 0.03
 TRACKING_RATIO = 1.5
+TRACKING_FLOOR = 0.01  # of the vessel's length
 HELD_OUT_ZIGZAG = 'zigzag 20/20 starboard first'
 
 
@@ -84,6 +87,7 @@ def job(name: str) -> dict:
     out['nominal'] = route_error(vessel)
     fitted = replace(vessel, hull=result.fit.model)
     out['identified'] = route_error(vessel, fitted.nominal_model())
+    out['floor_m'] = TRACKING_FLOOR * vessel.length
     out['status'] = 'ok'
     return out
 
@@ -101,7 +105,8 @@ def verdicts(row: dict) -> dict:
                          and zz['surge_rel'] < SURGE_REL)
     a, b = row['identified'], row['nominal']
     out['tracking'] = (a['status'] == 'ok' and b['status'] == 'ok'
-                       and a['path_max_m'] <= TRACKING_RATIO * b['path_max_m'])
+                       and a['path_max_m'] <= max(TRACKING_RATIO * b['path_max_m'],
+                                                  row['floor_m']))
     return out
 
 
@@ -135,6 +140,7 @@ def table_lines(rows: list) -> list:
             said = '; '.join(f'{k}: {r["status"]}: {r["reason"]}' for k, r in
                              (('fitted', a), ('nominal', b)) if r['status'] != 'ok')
         lines.append(f'{"":14} route on the true vessel, largest distance to the path after '
-                     f'{vt.AFTER:g} s: {said} (target <= {TRACKING_RATIO:g} x: '
+                     f'{vt.AFTER:g} s: {said} (target <= {TRACKING_RATIO:g} x or '
+                     f'{row["floor_m"]:.3g} m: '
                      f'{"met" if ok["tracking"] else "missed"})')
     return lines
