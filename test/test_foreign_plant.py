@@ -125,6 +125,19 @@ def test_each_fault_of_the_plant_is_named_in_one_line(tmp_path, fault, code, sai
     assert ('/clock' in msgs and len(msgs['/clock']) > 0) == (fault != 'no_clock')
 
 
+def test_a_plant_without_a_clock_publisher_is_named_from_the_graph(tmp_path):
+    """No /clock publisher at all: the planner waits for it; run_sil names the plant's lack."""
+    bag = tmp_path / 'bag'
+    proc = run_sil('--duration', 2, '--plant', f'{PLANT} -p fault:=no_clock_publisher',
+                   '--plant-clock', 'sim', '--controller-timeout', 5, '--out', bag,
+                   check=False, timeout=300)
+    lines = [ln for ln in proc.stderr.splitlines() if ln.startswith('run_sil: ')]
+    assert proc.returncode == 1, proc.stderr[-2000:]
+    assert lines[0].startswith(f'run_sil: the {LABEL}: no node publishes /clock: a lockstep '
+                               'plant publishes it (docs/plant_interface.md)'), lines
+    assert 'Traceback' not in proc.stderr and (bag / 'metadata.yaml').exists()
+
+
 @pytest.mark.parametrize('args, message', [
     (['--plant-clock', 'sim'], '--plant-clock sim: names how a --plant CMD keeps time'),
     (['--plant', PLANT, '--plant-clock', 'sim', '--in-process'],

@@ -1,7 +1,7 @@
 """The judge of a foreign plant's stamps (ship_sil.run.plant_check), on stamps alone."""
 
 import pytest
-from ship_sil.run.plant_check import NO_CLOCK_SAMPLES, StampJudge
+from ship_sil.run.plant_check import diagnose_graph, NO_CLOCK_SAMPLES, StampJudge
 
 P = 20_000_000  # 50 Hz
 
@@ -79,3 +79,40 @@ def test_bad_arguments():
         StampJudge(0, 10)
     with pytest.raises(ValueError):
         StampJudge(P, 10).take('reference', 0)
+
+
+def _ep(topic, kind, node='twin_hull_plant', ns='/ship', reliability='reliable'):
+    return {'topic': topic, 'kind': kind, 'node': node, 'namespace': ns,
+            'reliability': reliability, 'durability': 'volatile', 'history': 'keep_all',
+            'depth': 0}
+
+
+SIL_SIDE = [_ep('/ship/odom', 'subscription', 'recorder'),
+            _ep('/clock', 'subscription', 'planner'),
+            _ep('/ship/cmd_wrench', 'publisher', 'controller')]
+
+
+def test_a_plant_with_every_endpoint_shows_nothing_wrong():
+    snap = {'endpoints': SIL_SIDE + [_ep('/ship/odom', 'publisher'), _ep('/clock', 'publisher'),
+                                     _ep('/ship/cmd_wrench', 'subscription')]}
+    assert diagnose_graph(snap, '/ship') == []
+    assert diagnose_graph(None, '/ship') == []  # no snapshot yet: nothing said
+
+
+def test_a_plant_without_a_clock_publisher_is_told_so():
+    snap = {'endpoints': SIL_SIDE + [_ep('/ship/odom', 'publisher'),
+                                     _ep('/ship/cmd_wrench', 'subscription')]}
+    assert diagnose_graph(snap, '/ship') == [
+        'no node publishes /clock: a lockstep plant publishes it (docs/plant_interface.md)']
+
+
+def test_a_plant_in_another_namespace_and_a_best_effort_writer_are_named():
+    snap = {'endpoints': SIL_SIDE + [
+        _ep('/odom', 'publisher', ns='/'), _ep('/cmd_wrench', 'subscription', ns='/'),
+        _ep('/clock', 'publisher', ns='/', reliability='best_effort')]}
+    said = diagnose_graph(snap, '/ship')
+    assert said[0] == ('no node publishes /ship/odom (/twin_hull_plant on /odom instead: start '
+                       "the plant in the run's namespace, -r __ns:={namespace})")
+    assert said[1].startswith('/twin_hull_plant: its publisher on /clock is BEST_EFFORT')
+    assert said[2].startswith('no node subscribes /ship/cmd_wrench (/twin_hull_plant on '
+                              '/cmd_wrench instead')

@@ -33,6 +33,6 @@
     # realtime: zero thrust once the newest command is older than this [s]
     command_timeout: 0.5
     # break the contract on purpose (tests): none, double, skip, stop, off_grid, no_clock,
-    # exit; at sample fault_at
+    # exit, no_clock_publisher; at sample fault_at
     fault: none
     fault_at: 100

@@ -20,7 +20,8 @@ In ``realtime`` a wall-clock timer paces the same steps and each applies the new
 ``fault`` breaks the contract on purpose at sample ``fault_at`` (for tests of the SIL):
 ``double`` publishes it twice, ``skip`` leaves it out, ``stop`` stops publishing (the process
 stays), ``off_grid`` stamps it half a period late, ``no_clock`` never publishes /clock,
-``exit`` exits with code 0 instead of publishing it.
+``exit`` exits with code 0 instead of publishing it; ``no_clock_publisher`` makes no /clock
+publisher at all (from the start).
 """
 
 from dataclasses import fields
@@ -47,7 +48,8 @@ import yaml
 
 QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                  durability=DurabilityPolicy.VOLATILE)
-FAULTS = ('none', 'double', 'skip', 'stop', 'off_grid', 'no_clock', 'exit')
+FAULTS = ('none', 'double', 'skip', 'stop', 'off_grid', 'no_clock', 'exit',
+          'no_clock_publisher')
 STATE_KEYS = ('x', 'y', 'psi', 'u', 'v', 'r')
 UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'  # what the graph names a node it has not learnt yet
 
@@ -124,7 +126,8 @@ class TwinHullPlant(Node):
         self.dt = self.period_ns * 1e-9
         self.steps = int(round(duration * rate))
         self.pub_odom = self.create_publisher(Odometry, 'odom', QOS)
-        self.pub_clock = self.create_publisher(Clock, '/clock', QOS)
+        self.pub_clock = None if self.fault == 'no_clock_publisher' else \
+            self.create_publisher(Clock, '/clock', QOS)
         self.pub_thrust = self.create_publisher(JointState, 'thrusters/state', QOS)
         self.sub_cmd = self.create_subscription(WrenchStamped, 'cmd_wrench', self.on_command,
                                                 QOS)
@@ -148,15 +151,18 @@ class TwinHullPlant(Node):
     def start(self, executor) -> None:
         """Wait until every reader and writer at the other end has matched, as said above."""
         deadline = time.monotonic() + self.startup_timeout
-        gates = ((self.pub_odom, self.expected['odom']), (self.pub_clock, self.expected['clock']),
-                 (self.sub_cmd, self.expected['cmd']))
+        gates = tuple((ep, n) for ep, n in ((self.pub_odom, self.expected['odom']),
+                                            (self.pub_clock, self.expected['clock']),
+                                            (self.sub_cmd, self.expected['cmd']))
+                      if ep is not None)
         while any(self._matched(ep) < n for ep, n in gates):
             if time.monotonic() > deadline:
                 said = ', '.join(f'{ep.topic_name} {self._matched(ep)} of {n}' for ep, n in gates)
                 raise StartupError(f"start-up: the run's nodes did not match within "
                                    f'{self.startup_timeout:g} s ({said})')
             executor.spin_once(timeout_sec=0.005)
-        endpoints = (self.pub_odom, self.pub_clock, self.pub_thrust, self.sub_cmd)
+        endpoints = tuple(ep for ep in (self.pub_odom, self.pub_clock, self.pub_thrust,
+                                        self.sub_cmd) if ep is not None)
         me = self.get_fully_qualified_name()
         clients, futures, answered, last = {}, {}, set(), {}
         while True:
@@ -221,7 +227,7 @@ class TwinHullPlant(Node):
         clock = Clock(clock=to_time(ns))
         for _ in range(2 if self.fault == 'double' and at else 1):
             self.pub_odom.publish(odom)
-            if self.fault != 'no_clock':
+            if self.pub_clock is not None and self.fault != 'no_clock':
                 self.pub_clock.publish(clock)
             self.sent += 1
 
@@ -273,7 +279,7 @@ class TwinHullPlant(Node):
 
     def finish(self) -> None:
         """Wait until every subscriber has every sample; log the counts."""
-        for pub in (self.pub_odom, self.pub_clock, self.pub_thrust):
+        for pub in (p for p in (self.pub_odom, self.pub_clock, self.pub_thrust) if p is not None):
             pub.wait_for_all_acked(rclpy.duration.Duration(seconds=10.0))
         self.get_logger().info(f'done: {self.sent} samples sent, {self.k} periods integrated, '
                                f'{self.ignored} commands ignored')

@@ -376,7 +376,7 @@ def run(args) -> int:
     code, wall = 0, 0.0
     watch, said = None, None
     try:
-        if 'controller' in command:  # a foreign controller: say what is wrong with it
+        if 'controller' in command or foreign_plant(args):  # say what is wrong with them
             from ship_sil.run.graph_watch import GraphWatch
             watch = GraphWatch(env, args.namespace)
         sil.start()
@@ -390,11 +390,14 @@ def run(args) -> int:
                 last_t, last_change = t, now
             if watch is not None and not sil.progress.get('last') and \
                     now - t0 > CONTROLLER_PATIENCE:
-                problems = watch.problems()
-                if problems and problems != said:
-                    said = problems
-                    print(f'run_sil: waiting for the controller: {"; ".join(problems)}',
-                          file=sys.stderr, flush=True)
+                waits = {'controller': watch.problems() if 'controller' in command else [],
+                         'plant': watch.plant_problems() if foreign_plant(args) else []}
+                if any(waits.values()) and waits != said:
+                    said = waits
+                    for who, problems in waits.items():
+                        if problems:
+                            print(f'run_sil: waiting for the {who}: {"; ".join(problems)}',
+                                  file=sys.stderr, flush=True)
             if sil.progress.get('plant_fault'):
                 raise PlantBroke(sil.progress['plant_fault'])
             if bag is not None:
@@ -409,9 +412,16 @@ def run(args) -> int:
                 print(_progress_line(sil.progress, scenario.duration, now - t_start), flush=True)
         wall = time.monotonic() - t_start
     except RunFailed as exc:
-        problems = watch.failure_problems(str(exc), bool(sil.progress.get('last'))) \
-            if watch is not None else []
-        why = f'the controller: {"; ".join(problems)} ({exc})' if problems else f'{exc}'
+        started = bool(sil.progress.get('last'))
+        problems = watch.failure_problems(str(exc), started) \
+            if watch is not None and 'controller' in command else []
+        plant = watch.plant_problems() if watch is not None and foreign_plant(args) else []
+        if plant:
+            why = f'the {sil.label("plant")}: {"; ".join(plant)} ({exc})'
+        elif problems:
+            why = f'the controller: {"; ".join(problems)} ({exc})'
+        else:
+            why = f'{exc}'
         print(f'\nrun_sil: {why}; stopping the other nodes', file=sys.stderr, flush=True)
         code = 1
     except PlantBroke as exc:

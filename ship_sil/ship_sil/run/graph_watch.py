@@ -1,9 +1,10 @@
-"""The graph probe of a run with a foreign controller: its process and its newest snapshot.
+"""The graph probe of a run with a foreign controller or plant: its process and snapshots.
 
 run_sil.py starts :mod:`ship_sil.tools.graph_probe` in the run's ROS domain next to the
 nodes; :class:`GraphWatch` keeps the probe's newest snapshot, which
-:func:`ship_sil.run.controller_check.diagnose` reads while the run waits for its controller
-and when its start-up fails.
+:func:`ship_sil.run.controller_check.diagnose` (a controller of another project) and
+:func:`ship_sil.run.plant_check.diagnose_graph` (a plant of another project) read while the
+run waits for its first sample and when its start-up fails.
 """
 
 import json
@@ -12,6 +13,7 @@ import sys
 import threading
 
 from ship_sil.run.controller_check import diagnose, found_controller, STALL_HINT
+from ship_sil.run.plant_check import diagnose_graph
 
 
 class GraphWatch:
@@ -44,6 +46,10 @@ class GraphWatch:
         if self._said[0] is not latest:
             self._said = (latest, diagnose(latest, self.namespace))
         return self._said[1]
+
+    def plant_problems(self) -> list:
+        """Return what the newest snapshot shows wrong with a foreign plant ([]: none yet)."""
+        return diagnose_graph(self.latest, self.namespace)
 
     def contract_problems(self) -> list:
         """Return what the last snapshot with the controller in it shows wrong ([]: nothing).

@@ -6,7 +6,16 @@ A plant started with ``run_sil.py --plant CMD --plant-clock sim`` must publish s
 says, in one line, the first rule the plant broke: a stamp published twice (or going back),
 a stamp skipped, a stamp off the scenario's grid, odometry without any /clock. Pure: no
 ROS; the recorder converts its messages and run_sil.py ends the run on the first fault.
+
+:func:`diagnose_graph` says what a snapshot of the ROS graph shows wrong with such a plant's
+endpoints (no publisher of odom or /clock, no subscription of cmd_wrench, BEST_EFFORT, in
+another namespace): what run_sil.py says when a run with a foreign plant does not start.
 """
+
+from ship_sil.run.controller_check import full_name, SIL_NODES
+
+#: What the plant must have, per topic (relative to the run's namespace, or absolute).
+PLANT_NEEDED = (('odom', 'publisher'), ('/clock', 'publisher'), ('cmd_wrench', 'subscription'))
 
 #: Odometry samples a plant may publish before its first /clock counts as never publishing
 #: it. Half the planner's lookahead (50 samples): the reference then still runs ahead, so
@@ -67,3 +76,40 @@ class StampJudge:
                 self.fault = (f'published odometry up to {self._seconds(ns)} but never /clock '
                               f'(publish /clock stamped t_k with each sample)')
         return self.fault
+
+
+def diagnose_graph(snapshot: dict, namespace: str) -> list:
+    """Return what a graph snapshot shows wrong with a foreign plant, one line each ([]: none).
+
+    snapshot: that of :mod:`ship_sil.tools.graph_probe` (see ship_sil.run.controller_check).
+    The plant's endpoints are those of the nodes that are not the SIL's planner, recorder
+    and probe (the SIL's own plant does not run with a foreign one).
+    """
+    if not snapshot:
+        return []
+    own = {full_name(namespace, n) for n in SIL_NODES if n != 'plant'} | {'/' + SIL_NODES[-1]}
+    ours = [e for e in snapshot.get('endpoints', [])
+            if full_name(e['namespace'], e['node']) not in own]
+    problems = []
+    for topic, kind in PLANT_NEEDED:
+        full = topic if topic.startswith('/') else full_name(namespace, topic)
+        found = [e for e in ours if e['topic'] == full and e['kind'] == kind]
+        verb = 'publishes' if kind == 'publisher' else 'subscribes'
+        if not found:
+            name = topic.lstrip('/')
+            elsewhere = sorted({(full_name(e['namespace'], e['node']), e['topic']) for e in ours
+                                if e['kind'] == kind and e['topic'].rsplit('/', 1)[-1] == name})
+            if elsewhere:
+                where = ', '.join(f'{who} on {t}' for who, t in elsewhere)
+                problems.append(f'no node {verb} {full} ({where} instead: start the plant in '
+                                f"the run's namespace, -r __ns:={{namespace}})")
+            else:
+                problems.append(f'no node {verb} {full}: a lockstep plant '
+                                f'{verb} it (docs/plant_interface.md)')
+            continue
+        for e in found:
+            if e['reliability'] == 'best_effort':
+                problems.append(f'{full_name(e["namespace"], e["node"])}: its {kind} on {full} '
+                                f'is BEST_EFFORT, which the RELIABLE endpoints of the SIL '
+                                f'never match; make it RELIABLE')
+    return problems
