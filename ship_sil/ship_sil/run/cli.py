@@ -388,16 +388,13 @@ def run(args) -> int:
             t = sil.progress.get('t', 0.0)
             if t != last_t:
                 last_t, last_change = t, now
-            if watch is not None and not sil.progress.get('last') and \
+            if 'controller' in command and not sil.progress.get('last') and \
                     now - t0 > CONTROLLER_PATIENCE:
-                waits = {'controller': watch.problems() if 'controller' in command else [],
-                         'plant': watch.plant_problems() if foreign_plant(args) else []}
-                if any(waits.values()) and waits != said:
-                    said = waits
-                    for who, problems in waits.items():
-                        if problems:
-                            print(f'run_sil: waiting for the {who}: {"; ".join(problems)}',
-                                  file=sys.stderr, flush=True)
+                problems = watch.problems()
+                if problems and problems != said:
+                    said = problems
+                    print(f'run_sil: waiting for the controller: {"; ".join(problems)}',
+                          file=sys.stderr, flush=True)
             if sil.progress.get('plant_fault'):
                 raise PlantBroke(sil.progress['plant_fault'])
             if bag is not None:
