@@ -185,6 +185,7 @@ def main(argv) -> int:
             val_runs = [(idf.delayed(r, delay), p) for r, p in val_runs]
         else:
             fitted = idf.fit(recs, names, **options)
+        regression = fitted
         if args.output_error:
             fitted = oe.applied(fitted, oe.refine(
                 fitted, recs, vessel.length, window=args.window, step=step,
@@ -222,6 +223,11 @@ def main(argv) -> int:
     bad = fitted.not_identifiable()
     print('not identifiable from these manoeuvres: ' +
           ('; '.join(f'{k} ({why})' for k, why in bad) if bad else 'none'))
+    if bad and val_runs:
+        for line in report.advice_lines(idf.advise(
+                regression, recs, [r for r, _ in val_runs], window=args.window,
+                span=args.span or None, current=not args.no_current, cross_flow=cross)):
+            print(line)
     if fitted.clipped:
         print(f'clipped to 0 (fitted negative): {", ".join(fitted.clipped)}')
     errors = {n: v.errors for n, v in validation.items()}

@@ -83,6 +83,13 @@ def test_the_otter_is_identified_with_its_cross_flow_drag():
         assert abs(err[k]) < 0.1, (k, err[k])
     bad = dict(r.fit.not_identifiable())
     assert 'cd' in bad and 'd33' in bad  # the cross-flow drag against the yaw damping
+    # which trial would separate them: measured, the pull-out (its yaw rate decays through
+    # every rate the zig-zags' single speed does not), each VIF from 1e10-1e11 to below 1e6
+    assert set(r.advice) == set(bad)
+    for k in ('cd', 'd33', 'm33', 'n_rr'):
+        name, vif_now, vif_then, _, _ = r.advice[k]
+        assert name == 'pullout port' and vif_now > 1e9 and vif_then < 1e6, (k, r.advice[k])
+    assert 'adding pullout port to the fit would bring its VIF from' in report.table(r)
     v = r.validation
     assert v['zigzag 20/20 starboard first']['heading_rms'] < 0.5  # measured 0.28 deg
     assert v['turn port']['heading_rms'] < 1.0  # measured 0.69 deg

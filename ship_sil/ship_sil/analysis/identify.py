@@ -479,6 +479,40 @@ def fit(recordings, structure='paper', window: float = 1.0, polyorder: int = 3,
     return out
 
 
+def advise(fitted: Fit, recordings, candidates, **options) -> dict:
+    """Return which further manoeuvre would pin down each coefficient a fit does not determine.
+
+    For every coefficient of ``fitted.not_identifiable()``, each candidate recording (a
+    manoeuvre not fitted on, e.g. a held-out one) is added to the recordings and the same
+    structure fitted again (``options`` as for :func:`fit`, without instrumental variables:
+    the question is what the manoeuvre adds to the information, not the bias). The answer is
+    {name: (candidate's name, VIF now, VIF with it, relative standard error now, with it)}
+    of the candidate that lowers its variance inflation factor most (what separates it from
+    the coefficients it is confounded with), or None where none lowers it.
+    """
+    bad = [k for k, _ in fitted.not_identifiable()]
+    if not bad or not candidates:
+        return dict.fromkeys(bad)
+    options = {**options, 'iv': 0}
+
+    def rel(f, k):
+        return f.stderr[k] / abs(f.values[k]) if f.values[k] else math.inf
+    tried = []
+    for cand in candidates:
+        try:
+            tried.append((cand.name, fit(list(recordings) + [cand], fitted.names, **options)))
+        except ConfigError:  # no valid hull with it, or too short: no advice from it
+            continue
+    out = {}
+    for k in bad:
+        best = min(tried, key=lambda nf: nf[1].vif[k], default=None)
+        if best is None or not best[1].vif[k] < fitted.vif[k]:
+            out[k] = None
+        else:
+            out[k] = (best[0], fitted.vif[k], best[1].vif[k], rel(fitted, k), rel(best[1], k))
+    return out
+
+
 def delayed(rec: Recording, samples: int) -> Recording:
     """Return rec with its wrench acting ``samples`` periods later (the first one held before).
 

@@ -30,6 +30,7 @@ class Result:
     refined: oe.Refined = None  # the output-error refinement (None: the regression alone)
     regression: idf.Fit = None  # with a refinement: the regression it started from
     runs: dict = None  # the trials sailed: {name: (Recording, Trial)}
+    advice: dict = None  # identify.advise: the held-out manoeuvre that would pin each down
 
 
 def _true(vessel, name: str) -> float:
@@ -79,6 +80,9 @@ def identify(vessel, structure=None, position_noise=0.0, heading_noise=0.0,
                             window=window, segment=segment, step=step, cross_flow=cross)
         fitted = oe.applied(fitted, refined)
     validation = validate_runs(fitted, runs, window)
+    advice = idf.advise(regression or fitted, [runs[k][0] for k in tr.FIT_SET],
+                        [runs[k][0] for k in tr.STANDARD if k not in tr.FIT_SET],
+                        window=window, span=span, current=True, cross_flow=cross)
     speed, direction = current
     return Result(vessel, fitted, {k: _true(vessel, k) for k in names},
                   (speed * math.cos(direction), speed * math.sin(direction)), validation,
@@ -87,7 +91,7 @@ def identify(vessel, structure=None, position_noise=0.0, heading_noise=0.0,
                    'current': current, 'window': window, 'span': span, 'iv': iv,
                    'seed': seed, 'cross_flow': cross is not None,
                    'output_error': bool(output_error), 'segment': segment, 'step': step},
-                  refined, regression, runs)
+                  refined, regression, runs, advice)
 
 
 def validate_runs(fitted: idf.Fit, runs: dict, window: float) -> dict:
@@ -171,9 +175,26 @@ def table(result: Result) -> str:
     bad = f.not_identifiable()
     lines.append('not identifiable from this trial set: ' +
                  ('; '.join(f'{k} ({why})' for k, why in bad) if bad else 'none'))
+    lines += advice_lines(result.advice)
     if f.clipped:
         lines.append(f'clipped to 0 (fitted negative): {", ".join(f.clipped)}')
     return '\n'.join(lines + validation_lines(result.validation))
+
+
+def advice_lines(advice: dict) -> list:
+    """Return the printed lines of identify.advise's answer (none for no advice asked)."""
+    out = []
+    for k, a in (advice or {}).items():
+        if a is None:
+            out.append(f'  {k}: no held-out manoeuvre separates it better; a trial that '
+                       f'excites it more (another speed, a larger angle) would')
+        else:
+            name, vif_now, vif_then, now, then = a
+            out.append(f'  {k}: adding {name} to the fit would bring its VIF from '
+                       f'{vif_now:.3g} to {vif_then:.3g} (its standard error from '
+                       f'{100 * now:.3g} % to {100 * then:.3g} % of it)')
+    return (['which trial would pin them down (each held-out manoeuvre added to the fit):']
+            + out) if out else []
 
 
 def validation_lines(validation: dict) -> list:
