@@ -467,7 +467,8 @@ def run(args) -> int:
         print(f'run_sil: the run lost data: {missing}', file=sys.stderr)
         return 1
     broken = contract_faults(reports, extra_commands(final.get('final'), reports, mode),
-                             watch.contract_problems() if watch is not None else [])
+                             watch.contract_problems()
+                             if watch is not None and 'controller' in command else [])
     if broken:
         print(f'run_sil: the controller broke the contract (docs/controller_interface.md): '
               f'{broken}', file=sys.stderr)

@@ -57,8 +57,13 @@ def found_controller(snapshot: dict, namespace: str) -> bool:
     return any(e['topic'] in wanted for e in foreign_endpoints(snapshot, namespace))
 
 
-def diagnose(snapshot: dict, namespace: str) -> list:
-    """Return what is wrong, one line each with how to fix it ([] when nothing is seen wrong)."""
+def diagnose(snapshot: dict, namespace: str, services: bool = True) -> list:
+    """Return what is wrong, one line each with how to fix it ([] when nothing is seen wrong).
+
+    services: also say when the controller has no get_parameters service (what the start-up
+    handshake needs; a run that went to its end has had it answered, or needed none, and
+    another process may list a node's endpoints before its services).
+    """
     ours = foreign_endpoints(snapshot, namespace)
     wanted = {_topic(namespace, t): kind for t, kind in NEEDED}
     found = {t: [e for e in ours if e['topic'] == t and e['kind'] == k]
@@ -105,7 +110,7 @@ def diagnose(snapshot: dict, namespace: str) -> list:
                                 f'{e["depth"]} only: the planner runs up to 50 samples ahead, '
                                 f'so references can be dropped before they are used; use '
                                 f'KEEP_ALL or a depth of at least {REFERENCE_DEPTH}')
-    services = snapshot.get('services', {})
+    services = snapshot.get('services', {}) if services else {}
     for who in sorted({_who(e) for es in found.values() for e in es}):
         if who in services and who + '/get_parameters' not in services[who]:
             problems.append(f'{who} has no {who}/get_parameters service: the start-up '

@@ -55,9 +55,13 @@ class GraphWatch:
         """Return what the last snapshot with the controller in it shows wrong ([]: nothing).
 
         What a run that went to its end still had wrong (a shallow history, a BEST_EFFORT
-        subscription) breaks the contract although the run finished.
+        subscription) breaks the contract although the run finished; its parameter services
+        are not judged then (the run started, so they answered or were not needed, and a
+        snapshot may list a node's endpoints before its services).
         """
-        return diagnose(self.seen, self.namespace) if self.seen is not None else []
+        if self.seen is None:
+            return []
+        return diagnose(self.seen, self.namespace, services=False)
 
     def failure_problems(self, failure: str, started: bool) -> list:
         """Return what to say of the controller when the run failed with the line failure.
