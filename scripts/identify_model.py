@@ -50,10 +50,14 @@ def parse(argv):
     p.add_argument('--hold-out', action='append', default=None, metavar='NAME',
                    help='a manoeuvre held out for the validation (its name as the phases give '
                         "it, e.g. 'zigzag 20/20 starboard first'); may be repeated")
-    p.add_argument('--window', type=positive, default=2.0, metavar='S',
-                   help='the Savitzky-Golay filter length [s] (default 2)')
-    p.add_argument('--span', type=non_negative, default=8.0, metavar='S',
-                   help='the integral of the equations [s] (default 8; 0: the equations at the '
+    p.add_argument('--velocities', choices=('odometry', 'pose'), default='odometry',
+                   help="where the fit's velocities come from: the odometry's twist (default; "
+                        'a GNSS velocity and a yaw rate) or the pose differentiated (for '
+                        'odometry without velocities)')
+    p.add_argument('--window', type=positive, default=1.0, metavar='S',
+                   help='the Savitzky-Golay filter length [s] (default 1)')
+    p.add_argument('--span', type=non_negative, default=2.0, metavar='S',
+                   help='the integral of the equations [s] (default 2; 0: the equations at the '
                         'samples)')
     p.add_argument('--iv', type=int, default=3, metavar='N',
                    help='instrumental-variable iterations (default 3)')
@@ -171,7 +175,8 @@ def main(argv) -> int:
     names = idf.STRUCTURES[structure] + (('cd',) if cross is not None else ())
     from ship_sil.analysis import output_error as oe
     options = {'window': args.window, 'span': args.span or None, 'iv': args.iv,
-               'current': not args.no_current, 'cross_flow': cross}
+               'current': not args.no_current, 'cross_flow': cross,
+               'velocities': args.velocities}
     step = vessel.length / vessel.typical_speed / 40.0
     recs = [r for r, _ in fit_runs]
     delay = 0
@@ -203,7 +208,8 @@ def main(argv) -> int:
         validation[rec.name] = report.validate(fitted, rec, after, args.window)
     resampled = sum(tb.resampled for tb in bags)
     print(f'{PROG}: {structure} structure fitted on {", ".join(r.name for r, _ in fit_runs)} '
-          f'({fitted.samples} equations per line; filter {args.window:g} s, '
+          f'({fitted.samples} equations per line; velocities from the {args.velocities}, '
+          f'filter {args.window:g} s, '
           + (f'integrated over {args.span:g} s' if args.span else 'at the samples') +
           f', {fitted.iv_done} of {args.iv} IV iterations); {len(bags)} bags, '
           f'{resampled} resampled onto a uniform grid '
@@ -226,7 +232,8 @@ def main(argv) -> int:
     if bad and val_runs:
         for line in report.advice_lines(idf.advise(
                 regression, recs, [r for r, _ in val_runs], window=args.window,
-                span=args.span or None, current=not args.no_current, cross_flow=cross)):
+                span=args.span or None, current=not args.no_current, cross_flow=cross,
+                velocities=args.velocities)):
             print(line)
     if fitted.clipped:
         print(f'clipped to 0 (fitted negative): {", ".join(fitted.clipped)}')
@@ -240,7 +247,8 @@ def main(argv) -> int:
                     f'{100 * e["surge_rel"]:.3g} %' for n, e in errors.items()) or 'none'
     notes = (f'Identified from trial bags, not measured: the {structure} structure'
              f'{" with the cross-flow drag coefficient" if cross is not None else ""} fitted by '
-             f'regression of the equations of motion (filter {args.window:g} s, '
+             f'regression of the equations of motion (velocities from the '
+             f'{args.velocities}, filter {args.window:g} s, '
              + (f'integrated over {args.span:g} s' if args.span else 'at the samples') +
              f', {fitted.iv_done} instrumental-variable iterations'
              + (', refined by output error' if args.output_error else '')

@@ -3,21 +3,22 @@
 
 python scripts/identify_vessel.py [--vessel NAME] [--structure paper|coupled|nonlinear]
     [--position-noise M] [--heading-noise DEG] [--velocity-noise M/S] [--current M/S,DEG]
-    [--window S] [--span S] [--iv N] [--no-cross-flow] [--output-error] [--segment S]
-    [--seed N] [--out FILE]
+    [--velocities odometry|pose] [--window S] [--span S] [--iv N] [--no-cross-flow]
+    [--output-error] [--segment S] [--seed N] [--out FILE]
 
 The standard trial set (ship_sil/ship_sil/analysis/trial_runs.py: speed steps, zig-zags
 10/10 and 20/20 to both sides, turning circles to both sides, a pull-out) is sailed open
 loop through the plant core against the vessel, each manoeuvre run by the trial machine
 (ship_core/ship_core/trials.py); the model is fitted on the speed steps, both 10/10
-zig-zags and the 20/20 zig-zag to port (ship_sil/ship_sil/analysis/identify.py), and
-validated by simulation on the held-out 20/20 zig-zag to starboard, both turning circles
-and the pull-out; with --output-error the regression is refined by an output-error fit
-(ship_sil/ship_sil/analysis/output_error.py). It prints the true and fitted coefficients,
-the coefficients the trial set does not determine, the validation errors, and writes the
-fitted model as a vessel file (the vessel's own limits, thrusters and gains; the hull
-fitted). A measurement: it
-exits 0 whatever the numbers, 1 when the fitted coefficients are not a valid hull, 2 for a
+zig-zags, the 20/20 zig-zag to port and the pull-out
+(ship_sil/ship_sil/analysis/identify.py), from the odometry's velocities (--velocities
+pose: the pose differentiated), and validated by simulation on the held-out 20/20 zig-zag
+to starboard and both turning circles; with --output-error the regression is
+refined by an output-error fit (ship_sil/ship_sil/analysis/output_error.py). It prints the
+true and fitted coefficients, the coefficients the trial set does not determine, the
+validation errors, and writes the fitted model as a vessel file (the vessel's own limits,
+thrusters and gains; the hull fitted). A measurement: it exits 0 whatever the numbers, 1
+when the fitted coefficients are not a valid hull, 2 for a
 bad option (one line).
 """
 
@@ -44,11 +45,14 @@ def parse(argv):
     p.add_argument('--current', type=current, default=(0.0, 0.0), metavar='M/S,DEG',
                    help='a constant current the fit is not told (speed, direction it flows '
                         'towards from +x)')
-    p.add_argument('--window', type=positive, default=None, metavar='S',
-                   help='the Savitzky-Golay filter length [s] (default 1, 2 with noise)')
-    p.add_argument('--span', type=non_negative, default=None, metavar='S',
-                   help='the integral of the equations [s] (default 4, 8 with noise; 0: the '
-                        'equations at the samples, with the filtered accelerations)')
+    p.add_argument('--velocities', choices=('odometry', 'pose'), default='odometry',
+                   help="where the fit's velocities come from: the odometry's twist "
+                        '(default) or the pose differentiated')
+    p.add_argument('--window', type=positive, default=1.0, metavar='S',
+                   help='the Savitzky-Golay filter length [s] (default 1)')
+    p.add_argument('--span', type=non_negative, default=2.0, metavar='S',
+                   help='the integral of the equations [s] (default 2; 0: the equations at '
+                        'the samples, with the filtered accelerations)')
     p.add_argument('--iv', type=int, default=None, metavar='N',
                    help='instrumental-variable iterations (default 0, 3 with noise)')
     p.add_argument('--no-cross-flow', action='store_true',
@@ -66,9 +70,8 @@ def parse(argv):
                    help='the vessel file written (default <vessel>_identified.yaml)')
     args = p.parse_args(argv)
     noisy = args.position_noise or args.heading_noise or args.velocity_noise
-    for name, quiet, loud in (('window', 1.0, 2.0), ('span', 4.0, 8.0), ('iv', 0, 3)):
-        if getattr(args, name) is None:
-            setattr(args, name, loud if noisy else quiet)
+    if args.iv is None:
+        args.iv = 3 if noisy else 0
     if args.iv < 0 or args.iv > 20:
         p.error(f'--iv: expected 0 to 20 iterations, got {args.iv}')
     if args.out is not None and args.out.suffix not in ('.yaml', '.yml'):
@@ -96,7 +99,7 @@ def main(argv) -> int:
             heading_noise=math.radians(args.heading_noise),
             velocity_noise=args.velocity_noise,
             current=(args.current[0], math.radians(args.current[1])), window=args.window,
-            span=args.span or None, iv=args.iv, seed=args.seed,
+            span=args.span or None, iv=args.iv, seed=args.seed, velocities=args.velocities,
             cross_flow=not args.no_cross_flow, output_error=args.output_error,
             segment=args.segment)
     except FitError as exc:  # a measurement that failed: not a bad option

@@ -60,40 +60,37 @@ def test_cybership2_is_recovered_in_its_nonlinear_structure():
     r = report.identify(load_vessel('cybership2'), window=1.0, span=4.0, iv=0)
     err = report.errors(r)
     assert r.options['structure'] == 'nonlinear' and len(err) == 19
-    # measured: the surge line and the masses within 0.1 %, the others 0.03-4.2 % but
-    # n_rv (30 %), whose effect the trials hardly show
-    for k in ('m11', 'm22', 'm33', 'd11', 'm23', 'x_uu', 'x_uuu', 'y_vv', 'n_vr'):
+    # measured: the surge line and the masses within 0.1 %, the others 0.1-3.8 % but
+    # d32 (5.8 %, of a small term) and n_rv (7.4 %), whose effects the trials hardly show
+    for k in ('m11', 'm22', 'm33', 'd11', 'm23', 'x_uu', 'x_uuu', 'y_vv'):
         assert abs(err[k]) < 0.002, (k, err[k])
-    for k in ('d22', 'd33', 'd23', 'd32', 'n_rr', 'y_rv', 'y_vr', 'y_rr', 'n_vv'):
+    for k in ('d22', 'd33', 'd23', 'n_rr', 'y_rv', 'y_vr', 'y_rr', 'n_vv', 'n_vr'):
         assert abs(err[k]) < 0.05, (k, err[k])
-    assert abs(err['n_rv']) < 0.5
-    for name, e in r.validation.items():  # measured: 0.02-0.2 deg, surge below 0.1 %
-        assert e['heading_rms'] < 0.5 and e['surge_rel'] < 0.005, (name, e)
+    for k in ('d32', 'n_rv'):
+        assert abs(err[k]) < 0.15, (k, err[k])
+    assert r.fit.not_identifiable() == []
+    for name, e in r.validation.items():  # measured: 0.015-0.016 deg, surge below 0.2 %
+        assert e['heading_rms'] < 0.1 and e['surge_rel'] < 0.005, (name, e)
 
 
 def test_the_otter_is_identified_with_its_cross_flow_drag():
     r = report.identify(load_vessel('otter'), window=1.0, span=4.0, iv=0)
     assert r.options['structure'] == 'coupled' and 'cd' in r.fit.names
     err = report.errors(r)
-    for k in ('m11', 'd11'):
-        assert abs(err[k]) < 1e-3, (k, err[k])
-    for k in ('m22', 'd22', 'm23', 'n_rr', 'cd'):  # measured 0.2-1.4 %
-        assert abs(err[k]) < 0.03, (k, err[k])
-    for k in ('m33', 'd33'):  # measured 5.3 %, 2.7 %: correlated with cd and n_rr
-        assert abs(err[k]) < 0.1, (k, err[k])
+    for k in ('m11', 'm22', 'd11', 'd22', 'm23'):  # measured 0.00-0.44 %
+        assert abs(err[k]) < 0.01, (k, err[k])
+    for k in ('m33', 'n_rr', 'cd'):  # measured 3.9 %, 1.9 %, 3.4 %
+        assert abs(err[k]) < 0.06, (k, err[k])
+    assert abs(err['d33']) < 0.2  # measured 10.4 %: against n_rr and cd (VIF 1e4)
     bad = dict(r.fit.not_identifiable())
-    assert 'cd' in bad and 'd33' in bad  # the cross-flow drag against the yaw damping
-    # which trial would separate them: measured, the pull-out (its yaw rate decays through
-    # every rate the zig-zags' single speed does not), each VIF from 1e10-1e11 to below 1e6
+    # the small terms the Otter does not have (0 in its file) are not determined
+    assert set(bad) <= {'d23', 'd32', 'x_uu', 'y_vv'} and 'y_vv' in bad, bad
     assert set(r.advice) == set(bad)
-    for k in ('cd', 'd33', 'm33', 'n_rr'):
-        name, vif_now, vif_then, _, _ = r.advice[k]
-        assert name == 'pullout port' and vif_now > 1e9 and vif_then < 1e6, (k, r.advice[k])
-    assert 'adding pullout port to the fit would bring its VIF from' in report.table(r)
+    assert 'which trial would pin them down' in report.table(r)
     v = r.validation
-    assert v['zigzag 20/20 starboard first']['heading_rms'] < 0.5  # measured 0.28 deg
-    assert v['turn port']['heading_rms'] < 1.0  # measured 0.69 deg
-    assert v['pullout port']['heading_rms'] < 5.0  # measured 2.2 deg
+    assert v['zigzag 20/20 starboard first']['heading_rms'] < 0.5  # measured 0.17 deg
+    for name in ('turn port', 'turn starboard'):  # measured 1.53 deg over 180 s
+        assert v[name]['heading_rms'] < 3.0, (name, v[name])
 
 
 def test_with_noise_and_an_unknown_current_the_papers_ship_within_5_percent():
@@ -111,13 +108,97 @@ def test_with_noise_and_an_unknown_current_the_papers_ship_within_5_percent():
         assert e['heading_rms'] < 10.0 and e['surge_mean_rel'] < 0.03, (name, e)
 
 
+def test_with_noise_the_otter_is_identified_from_its_odometry_velocities_not_its_pose():
+    """The Otter (yaw time constant 1 s) with 2 cm, 0.5 deg, 0.01 m/s of noise and a current.
+
+    Its velocities differentiated from the noisy pose leave no valid hull with the default
+    filter, and a hull that turns wrong with a longer one; the velocities its odometry
+    carries give a model that predicts the held-out zig-zag and turn.
+    """
+    v = load_vessel('otter')
+    noise = tr.Noise(0.02, math.radians(0.5), 0.01, 0.01 / v.length)
+    names = tr.FIT_SET + ('zigzag 20/20 starboard first', 'turn port')
+    runs = tr.sail_set(v, noise, (0.05, math.radians(40.0)), names=names)
+    recs = [runs[k][0] for k in tr.FIT_SET]
+    structure = idf.COUPLED + ('cd',)
+    f = idf.fit(recs, structure, span=2.0, iv=3, cross_flow=v.hull.cross_flow)
+    assert f.velocities == 'odometry' and f.iv_done == 3
+    # measured: m33 -1.25 %, d33 -1.1 %, the rest within 0.4 % (cd 0.997 for 1)
+    for k in ('m11', 'm22', 'm33', 'd11', 'd22', 'd33', 'm23', 'n_rr'):
+        assert f.values[k] == pytest.approx(getattr(v.hull, k), rel=0.03), k
+    assert f.values['cd'] == pytest.approx(1.0, rel=0.03)
+
+    def validated(fitted, name):
+        rec, trial = runs[name]
+        after = [p for p in trial.phases(0) if p.phase != 'approach'][0].start
+        return report.validate(fitted, rec, after, 1.0).errors
+    e = validated(f, 'zigzag 20/20 starboard first')
+    assert e['heading_rms'] < 2.0 and e['surge_mean_rel'] < 0.03, e  # measured 0.50 deg, 0.07 %
+    turn = validated(f, 'turn port')['heading_rms']
+    assert turn < 2.5  # measured 1.3 deg over 180 s of turning
+    with pytest.raises(idf.FitError, match='not a valid hull'):  # measured: cd 14.4
+        idf.fit(recs, structure, span=2.0, iv=3, cross_flow=v.hull.cross_flow,
+                velocities='pose')
+    longer = idf.fit(recs, structure, window=2.0, span=8.0, iv=3, cross_flow=v.hull.cross_flow,
+                     velocities='pose')
+    assert validated(longer, 'turn port')['heading_rms'] > 3.0 * turn  # measured 7.9 deg
+
+
+def test_odometry_without_velocities_is_refused_and_fitted_from_the_pose():
+    v = load_vessel('paper')
+    rec, _ = tr.sail(v, tr.standard_set(v)[1])
+    z = np.zeros_like(rec.t)
+    bare = idf.Recording('bare', rec.t, rec.x, rec.y, rec.psi, z, z, z, rec.tau_u, rec.tau_r)
+    with pytest.raises(ConfigError, match='bare: the odometry carries no velocities') as exc:
+        idf.fit([bare], 'paper')
+    assert 'velocities pose' in str(exc.value) and '\n' not in str(exc.value)
+    f = idf.fit([bare], 'paper', span=4.0, velocities='pose')
+    assert f.velocities == 'pose'
+    for k in idf.PAPER:  # measured: 0.003 % at most
+        assert f.values[k] == pytest.approx(getattr(v.hull, k), rel=1e-3), k
+    with pytest.raises(ConfigError, match='velocities: expected one of odometry, pose'):
+        idf.fit([rec], 'paper', velocities='gps')
+
+
+def test_the_intervals_hold_the_spread_the_filtered_samples_correlation_gives(monkeypatch):
+    """Six seeds of noisy trials: each coefficient's spread against its standard error.
+
+    Neighbouring equations share the filter's and the integral's samples; taken as
+    independent, the standard errors are several times smaller than the spread the fits
+    really have (measured on 2026-12-24: 1.6 to 9.6 times); by batch means, 0.42 to 2.7
+    times (d11 the widest: the current's own uncertainty is not in it).
+    """
+    v = load_vessel('paper')
+    names = ('speed steps', 'zigzag 10/10 port first', 'zigzag 20/20 port first')
+    noise = tr.Noise(0.02, math.radians(0.5), 0.01, 0.01 / v.length)
+    sails = [tr.sail_set(v, noise, (0.05, math.radians(40.0)), seed=s, names=names)
+             for s in range(6)]
+
+    def ratios():
+        fits = [idf.fit([r[k][0] for k in names], 'paper', span=2.0, iv=3) for r in sails]
+        vals = np.array([[f.values[k] for k in idf.PAPER] for f in fits])
+        se = np.array([[f.stderr[k] for k in idf.PAPER] for f in fits])
+        return dict(zip(idf.PAPER, vals.std(axis=0, ddof=1) / se.mean(axis=0)))
+    blocked = ratios()
+    batch_means = idf._batch_means
+    monkeypatch.setattr(idf, '_batch_means', lambda g, lengths, block: batch_means(
+        g, lengths, 1))
+    independent = ratios()
+    for k in idf.PAPER:
+        assert 0.3 < blocked[k] < 4.0, (k, blocked[k])
+        assert independent[k] > 1.3 * blocked[k], (k, independent[k], blocked[k])
+    assert max(independent.values()) > 4.0
+
+
 def test_least_squares_alone_is_biased_by_the_noise_the_instruments_remove():
     v = load_vessel('paper')
     noise = tr.Noise(0.02, math.radians(0.5), 0.01, 0.01)
-    runs = tr.sail_set(v, noise, names=tr.FIT_SET)
-    recs = [runs[k][0] for k in tr.FIT_SET]
-    ls = idf.fit(recs, 'paper', window=2.0, span=8.0, iv=0)
-    iv = idf.fit(recs, 'paper', window=2.0, span=8.0, iv=3)
+    names = ('speed steps', 'zigzag 10/10 port first', 'zigzag 10/10 starboard first',
+             'zigzag 20/20 port first')
+    runs = tr.sail_set(v, noise, names=names)
+    recs = [runs[k][0] for k in names]
+    ls = idf.fit(recs, 'paper', window=2.0, span=8.0, iv=0, velocities='pose')
+    iv = idf.fit(recs, 'paper', window=2.0, span=8.0, iv=3, velocities='pose')
     assert ls.values['m22'] < 0.95 * 250.0  # measured: 9-12 % low
     assert abs(iv.values['m22'] / 250.0 - 1.0) < 0.02
 
@@ -201,10 +282,13 @@ def test_a_closed_loop_run_recorded_in_a_bag_identifies_the_plants_hull(short_ba
     """10 s of the paper's scenario through the SIL over DDS: odometry and commands alone."""
     (rec,) = idf.recordings_from_bags([short_bag])
     assert len(rec.t) == 500 and rec.period == pytest.approx(0.02)
-    f = idf.fit([rec], 'paper', window=1.0, span=4.0, current=False)
     true = load_vessel('paper').hull
-    for k in idf.PAPER:  # measured offline on the same 10 s: 0.14 % at most (m33)
+    f = idf.fit([rec], 'paper', window=1.0, span=4.0, current=False, velocities='pose')
+    for k in idf.PAPER:  # measured: 0.14 % at most (m33)
         assert f.values[k] == pytest.approx(getattr(true, k), rel=0.005), k
+    f = idf.fit([rec], 'paper', window=1.0, span=4.0, current=False)  # the odometry's twist
+    for k in idf.PAPER:  # measured: 1.2 % at most (m33, of 88 equations after the start)
+        assert f.values[k] == pytest.approx(getattr(true, k), rel=0.025), k
 
 
 def test_a_run_whose_steps_are_not_uniform_is_refused():

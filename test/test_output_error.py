@@ -36,12 +36,12 @@ def test_from_a_start_20_percent_off_the_papers_ship_is_found_again():
     assert refined.model.m11 == pytest.approx(refined.values['m11'])
 
 
-def test_with_noise_it_predicts_the_turns_the_regression_misses():
+def test_with_noise_it_predicts_the_held_out_turns_better_than_the_regression():
     """2 cm, 0.5 deg and 0.01 m/s of noise and an unknown 0.05 m/s current, the paper's ship.
 
-    Measured on 2026-12-24: the regression's coefficients within 2.7 % and the held-out
-    turning circles 5.6 and 6.6 deg RMS; refined, every coefficient within 0.8 %, the turns
-    0.9 and 0.7 deg.
+    Measured on 2026-12-24: the regression's coefficients within 0.44 % and the held-out
+    turning circles 1.31 and 1.01 deg RMS; refined, every coefficient within 0.5 %, the turns
+    0.63 and 0.51 deg.
     """
     v = load_vessel('paper')
     kw = {'position_noise': 0.02, 'heading_noise': math.radians(0.5), 'velocity_noise': 0.01,
@@ -55,7 +55,7 @@ def test_with_noise_it_predicts_the_turns_the_regression_misses():
     assert np.hypot(*np.subtract(refined.fit.current, true_current)) < 0.005
     for name in ('turn port', 'turn starboard'):
         after = refined.validation[name]['heading_rms']
-        assert after < 2.0 and after < 0.5 * before[name]['heading_rms'], (name, before, after)
+        assert after < 1.0 and after < 0.7 * before[name]['heading_rms'], (name, before, after)
     zz = refined.validation['zigzag 20/20 starboard first']
     assert zz['heading_rms'] < 2.0 and zz['surge_rel'] < 0.03
     assert 'refined by output error' in report.table(refined)

@@ -16,12 +16,24 @@ hull of known length and draft.) The three lines of every sample are stacked and
 weighted least squares for the coefficients of a chosen structure (:data:`STRUCTURES`), each
 line weighted by the inverse of its residual's spread (two passes).
 
-**Rates.** Pose (x, y, psi) is smoothed and differentiated by a Savitzky-Golay filter
-(:func:`scipy.signal.savgol_filter`, per manoeuvre, never across a gap): body velocities
-u = cos psi x' + sin psi y', v = -sin psi x' + cos psi y', r = psi', and their rates
-u' = cos psi x'' + sin psi y'' + r v, v' = -sin psi x'' + cos psi y'' - r u, r' = psi''.
-Samples within the filter's half window of a step of the wrench (a switch of the zig-zag,
-a new speed step) or of a manoeuvre's ends are left out: the filter blurs a step.
+**Velocities and rates** come from a Savitzky-Golay filter
+(:func:`scipy.signal.savgol_filter`, per manoeuvre, never across a gap), from one of two
+sources (``velocities``):
+
+* ``'odometry'`` (the default): the body velocities the odometry carries (its twist: a GNSS
+  receiver's velocity over ground turned into the body frame, a gyro's or a ROT sentence's
+  yaw rate), smoothed, and their rates u', v', r' the filter's first derivative. No pose is
+  differentiated: what a fast, small boat needs (on the Otter, whose yaw time constant is
+  1 s, velocities differentiated from a pose with 2 cm of noise leave no valid hull).
+* ``'pose'``: pose (x, y, psi) differentiated: u = cos psi x' + sin psi y',
+  v = -sin psi x' + cos psi y', r = psi', and their rates u' = cos psi x'' + sin psi y'' + r v,
+  v' = -sin psi x'' + cos psi y'' - r u, r' = psi''. For odometry without velocities.
+
+The heading is the smoothed pose's either way. Samples within the filter's half window of
+a step of the wrench (a switch of the zig-zag, a new speed step: a change over one period
+beyond :data:`STEP_SHARE` of its range, the tail of a thruster's lag being none; for a
+controller's wrench, which changes in nearly every period, beyond 20 times its median change)
+or of a manoeuvre's ends are left out: the filter blurs a step.
 
 **Two forms.** The equations at the samples (``span`` None: the filtered accelerations), or
 integrated from a sample a to b = a + span (``span`` s): M (nu(b) - nu(a)) plus trapezoid
@@ -39,8 +51,12 @@ u' - r v_c, v' + r u_c; the current that leaves the smallest weighted residual i
 an outer search (variable projection: for each current, the coefficients are the linear
 least-squares solution). It is identifiable only from manoeuvres with heading changes.
 
-**Quality.** Each coefficient's standard error from the residual's spread and (A^T W A)^-1
-(residuals taken as independent: optimistic for the filtered samples), the correlations
+**Quality.** Each coefficient's standard error from the sandwich (A^T W A)^-1 S (A^T W A)^-1
+(instruments in place of A after IV iterations), S by batch means: the residuals of
+neighbouring equations are correlated (they share the filter's window and the integral's
+span), so each recording's scores a_i e_i are summed over blocks of twice the filter's and
+the span's samples before their outer products are taken; taken as independent they would
+give intervals several times too narrow. The correlations
 between coefficients and each one's variance inflation factor (VIF, the diagonal of the
 inverse correlation matrix): a coefficient with a VIF above :data:`VIF_LIMIT` or a relative
 standard error above :data:`REL_SE_LIMIT` is reported not identifiable from the trial set.
@@ -68,6 +84,12 @@ COUPLED = PAPER + ('m23', 'd23', 'd32', 'x_uu', 'y_vv', 'n_rr')
 NONLINEAR = COUPLED + ('x_uuu', 'y_rv', 'y_vr', 'y_rr', 'n_vv', 'n_rv', 'n_vr')
 #: The coefficient sets a fit may solve for ('cd' may be added with a cross-flow geometry).
 STRUCTURES = {'paper': PAPER, 'coupled': COUPLED, 'nonlinear': NONLINEAR}
+#: A wrench that changes in more than this share of its periods is a controller's.
+CONTROLLED = 0.9
+#: A step of a trial's wrench: a change over one period beyond this share of its range.
+STEP_SHARE = 0.02
+#: Where the velocities of the regression come from (see the module's docstring).
+VELOCITIES = ('odometry', 'pose')
 VIF_LIMIT = 1e6
 REL_SE_LIMIT = 0.1
 #: Coefficients the model requires to be >= 0 (a fit below is clipped to 0 and reported).
@@ -89,8 +111,9 @@ class Recording:
     """One manoeuvre as recorded: uniform samples of pose, velocities and the made wrench.
 
     tau_*[i] is the wrench that acted from t[i] to t[i + 1] (what the actuators made).
-    u, v, r are the body velocities over ground (unused by the fit, which differentiates the
-    pose; kept for the validation's comparison).
+    u, v, r are the body velocities over ground the odometry carries (its twist): what the
+    fit smooths and differentiates with ``velocities='odometry'``; zero where the odometry
+    has none (fit from the pose then).
     """
 
     name: str
@@ -171,11 +194,20 @@ class Rates:
     starts: np.ndarray = None  # the samples used (derivative) or where integrals start
 
 
-def rates(rec: Recording, window: float, polyorder: int = 3) -> Rates:
+def rates(rec: Recording, window: float, polyorder: int = 3,
+          velocities: str = 'odometry') -> Rates:
     """Return the smoothed velocities of a recording and their rates, by Savitzky-Golay.
 
-    window: the filter's length [s]; polyorder: its polynomial's order.
+    window: the filter's length [s]; polyorder: its polynomial's order; velocities: 'odometry'
+    (the recorded body velocities smoothed, their rates the filter's derivative) or 'pose'
+    (the pose differentiated once and twice).
     """
+    if velocities not in VELOCITIES:
+        raise ConfigError(f'velocities: expected one of {", ".join(VELOCITIES)}, got '
+                          f'{velocities!r}')
+    if velocities == 'odometry' and not (np.any(rec.u) or np.any(rec.v) or np.any(rec.r)):
+        raise ConfigError(f'{rec.name}: the odometry carries no velocities (its twist is '
+                          f'zero throughout); fit from the pose (velocities pose)')
     h = rec.period
     n = int(round(window / h)) // 2 * 2 + 1
     if n <= polyorder + 1:
@@ -188,20 +220,29 @@ def rates(rec: Recording, window: float, polyorder: int = 3) -> Rates:
     def sg(a, d):
         return savgol_filter(a, n, polyorder, deriv=d, delta=h, mode='interp')
     psi = sg(rec.psi, 0)
-    xd, yd, r = sg(rec.x, 1), sg(rec.y, 1), sg(rec.psi, 1)
-    xdd, ydd, dr = sg(rec.x, 2), sg(rec.y, 2), sg(rec.psi, 2)
-    c, s = np.cos(psi), np.sin(psi)
-    u, v = c * xd + s * yd, -s * xd + c * yd
-    du, dv = c * xdd + s * ydd + r * v, -s * xdd + c * ydd - r * u
+    if velocities == 'odometry':
+        u, v, r = sg(rec.u, 0), sg(rec.v, 0), sg(rec.r, 0)
+        du, dv, dr = sg(rec.u, 1), sg(rec.v, 1), sg(rec.r, 1)
+    else:
+        xd, yd, r = sg(rec.x, 1), sg(rec.y, 1), sg(rec.psi, 1)
+        xdd, ydd, dr = sg(rec.x, 2), sg(rec.y, 2), sg(rec.psi, 2)
+        c, s = np.cos(psi), np.sin(psi)
+        u, v = c * xd + s * yd, -s * xd + c * yd
+        du, dv = c * xdd + s * ydd + r * v, -s * xdd + c * ydd - r * u
     tau = np.column_stack([rec.tau_u, rec.tau_v, rec.tau_r])
     keep = np.ones(len(rec.t), bool)
     half = n // 2 + 1
     keep[:half] = keep[-half:] = False
-    # a step of the wrench: a change beyond 1e-6 of its size and 20 times its median change
-    # (the trials' wrench is piecewise constant; a controller's changes every period)
+    # a step of the wrench: a change beyond 1e-6 of its size and, for a wrench that changes
+    # in nearly every period (a controller's), 20 times its median change; for one that holds
+    # (a trial's: piecewise constant, or a thruster's lag after each step), STEP_SHARE of its
+    # range (the tail of a lag is no step)
     change = np.abs(np.diff(tau, axis=0))
-    limit = np.maximum(1e-6 * np.maximum(np.max(np.abs(tau), axis=0), 1e-12),
-                       20.0 * np.median(change, axis=0))
+    size = np.max(np.abs(tau), axis=0)
+    moving = np.mean(change > 1e-9 * np.maximum(size, 1e-300), axis=0)
+    limit = np.maximum(1e-6 * np.maximum(size, 1e-12),
+                       np.where(moving > CONTROLLED, 20.0 * np.median(change, axis=0),
+                                STEP_SHARE * np.ptp(tau, axis=0)))
     jumps = np.nonzero(np.any(change > limit, axis=1))[0]
     for j in jumps:  # tau[j + 1] differs from tau[j]: the step is at t[j + 1]
         keep[max(0, j + 1 - half):j + 1 + half] = False
@@ -263,6 +304,7 @@ class Fit:
     base: ManoeuvringModel
     model: ManoeuvringModel = field(default=None)
     recordings: tuple = ()
+    velocities: str = 'odometry'  # where the regression's velocities came from (VELOCITIES)
 
     def not_identifiable(self) -> list:
         """Return [(name, why)] of the coefficients the trial set does not determine."""
@@ -298,6 +340,25 @@ def _residuals(blocks, theta) -> list:
     """Return the unweighted residual of each line (surge, sway, yaw) at theta."""
     return [np.concatenate([np.column_stack(b[0][i]) @ theta - b[1][:, i] for b in blocks])
             for i in range(3)]
+
+
+def _batch_means(g, lengths, block) -> np.ndarray:
+    """Return the sum over blocks of (sum of g's rows in the block)^T (the same).
+
+    g: (rows, p), the rows of consecutive series of the given lengths (a recording's line);
+    each series is cut into blocks of ``block`` rows (the last one shorter). Rows of one
+    block are summed before their outer product: the covariance of the score with the
+    correlation of neighbouring rows in it (a filtered sample shares its neighbours' raw
+    samples), which the sum of each row's own outer product leaves out.
+    """
+    out = np.zeros((g.shape[1], g.shape[1]))
+    row = 0
+    for n in lengths:
+        for a in range(row, row + n, block):
+            s = g[a:min(a + block, row + n)].sum(axis=0)
+            out += np.outer(s, s)
+        row += n
+    return out
 
 
 def _solve(blocks, names, weights):
@@ -350,7 +411,8 @@ def _blocks(prepared, names, current, cross):
 
 def fit(recordings, structure='paper', window: float = 1.0, polyorder: int = 3,
         current: bool = True, cross_flow: CrossFlow = None, stride: int = 1,
-        base: ManoeuvringModel = None, span: float = None, iv: int = 0) -> Fit:
+        base: ManoeuvringModel = None, span: float = None, iv: int = 0,
+        velocities: str = 'odometry') -> Fit:
     """Fit the coefficients of a structure to recordings; return a :class:`Fit`.
 
     structure: a key of :data:`STRUCTURES` or a tuple of coefficient names ('cd' needs
@@ -362,6 +424,7 @@ def fit(recordings, structure='paper', window: float = 1.0, polyorder: int = 3,
     model's own simulation of each recording, free of the measurement noise; what removes
     the bias noisy regressors give least squares). base: the model whose other coefficients the
     fitted model keeps (default: ManoeuvringModel's defaults with every extra term 0).
+    velocities: 'odometry' (the recorded velocities) or 'pose' (the pose differentiated).
     """
     names = tuple(STRUCTURES[structure]) if isinstance(structure, str) else tuple(structure)
     known = {f.name for f in fields(ManoeuvringModel)} - {'cross_flow'} | {'cd'}
@@ -378,7 +441,7 @@ def fit(recordings, structure='paper', window: float = 1.0, polyorder: int = 3,
         raise ConfigError(f'span: expected a positive number of seconds, got {span!r}')
     prepared = []
     for rec in recordings:
-        rt = rates(rec, window, polyorder)
+        rt = rates(rec, window, polyorder, velocities)
         step = max(1, int(stride))
         if span is None:
             rt.starts = np.nonzero(rt.keep)[0][::step]
@@ -435,7 +498,7 @@ def fit(recordings, structure='paper', window: float = 1.0, polyorder: int = 3,
             if not np.all(np.isfinite(states)):
                 break
             sim = Recording(rec.name, rec.t, *states.T, rec.tau_u, rec.tau_r, rec.tau_v)
-            st = rates(sim, window, polyorder)
+            st = rates(sim, window, polyorder, velocities)
             st.span, st.starts = rt.span, rt.starts
             sims.append(st)
         if len(sims) < len(recordings):
@@ -446,14 +509,14 @@ def fit(recordings, structure='paper', window: float = 1.0, polyorder: int = 3,
         iv_done += 1
     if not iv_done:
         z = None
-    dof = max(1, len(y) - len(names))
-    s2 = float(np.sum((a @ theta - y) ** 2)) / dof
     info = a.T @ a
-    if z is None:
-        cov = np.linalg.pinv(info) * s2
-    else:
-        za = np.linalg.pinv(z.T @ a)
-        cov = za @ (z.T @ z) @ za.T * s2
+    inst = a if z is None else z
+    block = 2 * (int(round(window / prepared[0].h)) + (prepared[0].span or 0)) // \
+        max(1, int(stride)) + 1
+    bread = np.linalg.pinv(inst.T @ a)
+    meat = _batch_means(inst * (a @ theta - y)[:, None],
+                        [len(b[1]) for b in blocks for _ in range(3)], block)
+    cov = bread @ meat @ bread.T
     se = np.sqrt(np.maximum(np.diag(cov), 0.0))
     d = np.sqrt(np.maximum(np.diag(info), 1e-300))
     corr_info = info / np.outer(d, d)
@@ -470,7 +533,7 @@ def fit(recordings, structure='paper', window: float = 1.0, polyorder: int = 3,
     out = Fit(names, values, {k: float(x) for k, x in zip(names, se)}, correlation,
               {k: float(x) for k, x in zip(names, vif)}, (float(vc[0]), float(vc[1])),
               vc_se, tuple(float(np.sqrt(np.mean(e * e))) for e in res), tuple(r2), count,
-              (), iv_done, base, None, tuple(r.name for r in recordings))
+              (), iv_done, base, None, tuple(r.name for r in recordings), velocities)
     try:
         out.model, out.clipped = _model(values, base, cross)
     except FitError as exc:
@@ -493,7 +556,7 @@ def advise(fitted: Fit, recordings, candidates, **options) -> dict:
     bad = [k for k, _ in fitted.not_identifiable()]
     if not bad or not candidates:
         return dict.fromkeys(bad)
-    options = {**options, 'iv': 0}
+    options = {'velocities': fitted.velocities, **options, 'iv': 0}
 
     def rel(f, k):
         return f.stderr[k] / abs(f.values[k]) if f.values[k] else math.inf
@@ -578,13 +641,15 @@ def simulate(model: ManoeuvringModel, rec: Recording, current=(0.0, 0.0),
     return out
 
 
-def first_state(rec: Recording, window: float, after: float = -math.inf) -> tuple:
+def first_state(rec: Recording, window: float, after: float = -math.inf,
+                velocities: str = 'odometry') -> tuple:
     """Return (index, state) where a simulation of a recording starts.
 
     The first sample at or after time ``after`` clear of the filter's edge and of the
-    wrench's steps, and the smoothed (x, y, psi, u, v, r) there.
+    wrench's steps, and the smoothed (x, y, psi, u, v, r) there (velocities: as for
+    :func:`rates`).
     """
-    rt = rates(rec, window)
+    rt = rates(rec, window, velocities=velocities)
     k = int(np.argmax(rt.keep & (rec.t >= after)))
     return k, (rec.x[k], rec.y[k], rt.psi[k], rt.u[k], rt.v[k], rt.r[k])
 

@@ -49,9 +49,9 @@ def default_structure(vessel) -> str:
 
 
 def identify(vessel, structure=None, position_noise=0.0, heading_noise=0.0,
-             velocity_noise=0.0, current=(0.0, 0.0), window=2.0, span=8.0, iv=3,
+             velocity_noise=0.0, current=(0.0, 0.0), window=1.0, span=2.0, iv=3,
              seed=0, cross_flow=True, output_error=False, segment=30.0,
-             step=None) -> Result:
+             step=None, velocities='odometry') -> Result:
     """Sail the trial set, fit on the fit set, validate on the rest; return a Result.
 
     heading_noise [rad]; current (speed [m/s], direction [rad]); span None: the equations at
@@ -60,7 +60,8 @@ def identify(vessel, structure=None, position_noise=0.0, heading_noise=0.0,
     quadratic terms, the model fitted has none). output_error: refine the regression by
     output error (:func:`ship_sil.analysis.output_error.refine`) on the same fit set, in
     segments of ``segment`` s simulated at ``step`` s (default: a 40th of the time the
-    vessel takes to sail its length at its typical speed, at least one period).
+    vessel takes to sail its length at its typical speed, at least one period). velocities:
+    'odometry' (the recorded velocities, the default) or 'pose' (the pose differentiated).
     """
     cross = vessel.hull.cross_flow if vessel.hull.cross_flow.active and cross_flow else None
     if structure is None:
@@ -70,7 +71,7 @@ def identify(vessel, structure=None, position_noise=0.0, heading_noise=0.0,
                      velocity_noise / vessel.length)
     runs = tr.sail_set(vessel, noise, current, seed)
     fitted = idf.fit([runs[k][0] for k in tr.FIT_SET], names, window=window, span=span,
-                     iv=iv, current=True, cross_flow=cross)
+                     iv=iv, current=True, cross_flow=cross, velocities=velocities)
     refined = regression = None
     if output_error:
         regression = fitted
@@ -90,7 +91,8 @@ def identify(vessel, structure=None, position_noise=0.0, heading_noise=0.0,
                    'heading_noise': heading_noise, 'velocity_noise': velocity_noise,
                    'current': current, 'window': window, 'span': span, 'iv': iv,
                    'seed': seed, 'cross_flow': cross is not None,
-                   'output_error': bool(output_error), 'segment': segment, 'step': step},
+                   'output_error': bool(output_error), 'segment': segment, 'step': step,
+                   'velocities': velocities},
                   refined, regression, runs, advice)
 
 
@@ -122,8 +124,8 @@ def validate(fitted: idf.Fit, rec: idf.Recording, after: float, window: float) -
     open-loop simulation of a straight approach tells nothing, and on a directionally
     unstable hull, CyberShip II's, it only grows the smallest difference).
     """
-    rt = idf.rates(rec, window)
-    start, first = idf.first_state(rec, window, after)
+    rt = idf.rates(rec, window, velocities=fitted.velocities)
+    start, first = idf.first_state(rec, window, after, fitted.velocities)
     sim = idf.simulate(fitted.model, rec, fitted.current, first, start)
     smooth = idf.Recording(rec.name, rec.t, rec.x, rec.y, rec.psi, rt.u, rt.v, rt.r,
                            rec.tau_u, rec.tau_r, rec.tau_v)
@@ -148,8 +150,8 @@ def table(result: Result) -> str:
     """Return the printout: coefficients, current, identifiability, validation."""
     f, o = result.fit, result.options
     lines = [f'{result.vessel.name}: {o["structure"]} structure fitted on '
-             f'{", ".join(f.recordings)} ({f.samples} equations per line; filter '
-             f'{o["window"]:g} s, {_form(o)}, '
+             f'{", ".join(f.recordings)} ({f.samples} equations per line; velocities '
+             f'from the {f.velocities}, filter {o["window"]:g} s, {_form(o)}, '
              f'{f.iv_done} of {o["iv"]} IV iterations)',
              f'noise: position {o["position_noise"]:g} m, heading '
              f'{math.degrees(o["heading_noise"]):g} deg, velocity {o["velocity_noise"]:g} m/s',
@@ -266,8 +268,8 @@ def vessel_data(result: Result) -> dict:
         f'{v.name!r}',
         (f'Identified, not measured: the {o["structure"]} structure'
          f'{" with the cross-flow drag coefficient" if "cd" in f.names else ""} '
-         f'fitted by regression of the equations of motion (filter {o["window"]:g} s, '
-         f'{_form(o)}, '
+         f'fitted by regression of the equations of motion (velocities from the '
+         f'{f.velocities}, filter {o["window"]:g} s, {_form(o)}, '
          f'{o["iv"]} instrumental-variable iterations'
          f'{", refined by output error" if result.refined is not None else ""}) '
          f'on the trials {", ".join(f.recordings)}, with odometry noise '

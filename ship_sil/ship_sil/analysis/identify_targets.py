@@ -15,10 +15,11 @@ What ``scripts/identify_targets.py`` measures, per vessel of the library:
   below :data:`SURGE_REL` (3 %) of the mean speed (the RMS surge error is printed too; it
   holds the measurement's own noise: the surge speed of a pose with 2 cm of noise,
   differentiated, spreads by about 3 % at 0.3 m/s even where the model is exact).
-* **Tracking:** the vessel's harbour route (:func:`vessel_targets.scenario`, calm water)
-  flown by the robust law on the true vessel twice: with the planner and controller
-  configured from the fitted hull (its nominal model at the vessel's operating point), and
-  from the vessel file's own; the largest distance to the path after capture (after
+* **Tracking:** the vessel's harbour route (:func:`vessel_targets.scenario`, calm water, at
+  the typical speed or the fastest of :data:`ROUTE_SPEEDS` the planner accepts with the
+  vessel file's model) flown by the robust law on the true vessel twice: with the planner
+  and controller configured from the fitted hull (its nominal model at the vessel's operating
+  point), and from the vessel file's own; the largest distance to the path after capture (after
   :data:`vessel_targets.AFTER` s) with the fitted model within :data:`TRACKING_RATIO`
   (1.5) times the nominal's, or within :data:`TRACKING_FLOOR` (1 %) of the vessel's length:
   where the vessel file's nominal model is the plant's own (the paper's ship) the nominal
@@ -47,14 +48,19 @@ SURGE_REL = 0.03
 TRACKING_RATIO = 1.5
 TRACKING_FLOOR = 0.01  # of the vessel's length
 HELD_OUT_ZIGZAG = 'zigzag 20/20 starboard first'
+#: The route's speeds tried, as shares of the typical speed, until the planner accepts the
+#: route with the vessel file's own model (the KVLCC2's feedforward at its typical speed
+#: exceeds its surge limit: docs/vessels.md).
+ROUTE_SPEEDS = (1.0, 0.9, 0.8, 0.7, 0.6, 0.5)
 
 
-def route_error(vessel, model=None) -> dict:
+def route_error(vessel, model=None, speed: float = None) -> dict:
     """Return the route flown on the true vessel: {'path_max_m', 'reference_max_m'} or why not.
 
     model: the planner's and controller's nominal ShipParams (default: the vessel file's).
+    speed: the route's (default the vessel's typical speed).
     """
-    data = vt.scenario(vessel.name, 'route', 0.0)
+    data = vt.scenario(vessel.name, 'route', 0.0, speed)
     if model is not None:
         data['model'] = to_dict(model)
     sc, traj, failed = run_offline(data)
@@ -86,9 +92,13 @@ def job(name: str) -> dict:
     zz = result.validation[HELD_OUT_ZIGZAG]
     out['zigzag'] = {k: zz[k] for k in ('heading_rms', 'surge_rel', 'surge_mean_rel',
                                         'diverged')}
-    out['nominal'] = route_error(vessel)
+    for share in ROUTE_SPEEDS:  # the fastest the vessel's limits can fly the route at
+        out['route_speed'] = share * vessel.typical_speed
+        out['nominal'] = route_error(vessel, None, out['route_speed'])
+        if out['nominal']['status'] != 'refused':
+            break
     fitted = replace(vessel, hull=result.fit.model)
-    out['identified'] = route_error(vessel, fitted.nominal_model())
+    out['identified'] = route_error(vessel, fitted.nominal_model(), out['route_speed'])
     out['floor_m'] = TRACKING_FLOOR * vessel.length
     out['status'] = 'ok'
     return out
@@ -141,8 +151,8 @@ def table_lines(rows: list) -> list:
         else:
             said = '; '.join(f'{k}: {r["status"]}: {r["reason"]}' for k, r in
                              (('fitted', a), ('nominal', b)) if r['status'] != 'ok')
-        lines.append(f'{"":14} route on the true vessel, largest distance to the path after '
-                     f'{vt.AFTER:g} s: {said} (target <= {TRACKING_RATIO:g} x or '
-                     f'{row["floor_m"]:.3g} m: '
+        lines.append(f'{"":14} route on the true vessel at {row["route_speed"]:.3g} m/s, '
+                     f'largest distance to the path after {vt.AFTER:g} s: {said} '
+                     f'(target <= {TRACKING_RATIO:g} x or {row["floor_m"]:.3g} m: '
                      f'{"met" if ok["tracking"] else "missed"})')
     return lines

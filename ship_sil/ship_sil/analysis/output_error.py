@@ -8,15 +8,15 @@ simulation under the recorded wrench follow the recorded motion: the noise then 
 the residual, it does not bias the regressors.
 
 **Segments.** Each recording is cut into segments of ``segment`` seconds (multiple
-shooting without free initial states): each segment is simulated from the smoothed state at
-its start (:func:`identify.rates`), so an open-loop simulation of a directionally unstable
-hull does not grow one small difference over a whole trial, and a bad start does not lose
-the fit.
+shooting): each segment is simulated from the smoothed state at its start
+(:func:`identify.rates`, from the velocities the regression used), its first velocities
+free (offsets the solver fits), so an open-loop simulation of a directionally unstable hull
+does not grow one small difference over a whole trial, and a bad start does not lose the
+fit.
 
-**Residuals.** At every ``every``-th sample of a segment: the heading error [rad], and the
-surge, sway and yaw-rate errors against the smoothed velocities, made dimensionless by the
-recording's mean speed U and the hull's length L (u / U, v / U, r L / U). Heading and the
-velocities are what a skipper judges a model by and what the held-out validation measures.
+**Residuals.** At every ``step`` of a segment: the heading error [rad] and the position
+errors over the hull's length. Heading and track are what a skipper judges a model by and
+what the held-out validation measures; they carry the pose noise only as noise.
 
 **The solution.** :func:`scipy.optimize.least_squares` (trust region reflective) over the
 coefficients and the constant current, from the regression's values (any it clipped kept at
@@ -58,7 +58,7 @@ class Refined:
     segments: int
 
 
-def _segments(recordings, window, segment, step):
+def _segments(recordings, window, segment, step, velocities='odometry'):
     """Return [(part, first state, U)] of every segment of the recordings.
 
     part: the segment as a Recording sampled every ``step`` seconds (a whole number of
@@ -66,7 +66,7 @@ def _segments(recordings, window, segment, step):
     """
     out = []
     for rec in recordings:
-        rt = idf.rates(rec, window)
+        rt = idf.rates(rec, window, velocities=velocities)
         k = max(1, int(round(step / rec.period)))
         n = max(2, int(round(segment / rec.period / k))) * k
         usable = np.nonzero(rt.keep)[0]
@@ -96,7 +96,7 @@ def _segments(recordings, window, segment, step):
     return out
 
 
-def cost(fit: idf.Fit, recordings, length: float, window: float = 2.0,
+def cost(fit: idf.Fit, recordings, length: float, window: float = 1.0,
          segment: float = 30.0, step: float = 0.1, cross_flow=None) -> float:
     """Return half the sum of the squared output errors of a fit's model on recordings.
 
@@ -107,7 +107,7 @@ def cost(fit: idf.Fit, recordings, length: float, window: float = 2.0,
                   max_evaluations=0).cost_start
 
 
-def fit_delay(recordings, delays, length: float, structure='paper', window: float = 2.0,
+def fit_delay(recordings, delays, length: float, structure='paper', window: float = 1.0,
               segment: float = 30.0, step: float = 0.1, refined: int = 0,
               **options) -> tuple:
     """Fit an input delay and the coefficients: return (delay [periods], Fit, {delay: cost}).
@@ -146,7 +146,7 @@ def fit_delay(recordings, delays, length: float, structure='paper', window: floa
     return best, fits[best], costs
 
 
-def refine(fit: idf.Fit, recordings, length: float, window: float = 2.0,
+def refine(fit: idf.Fit, recordings, length: float, window: float = 1.0,
            segment: float = 30.0, step: float = 0.1, cross_flow=None,
            max_evaluations: int = 40,
            current: bool = True) -> Refined:
@@ -164,7 +164,7 @@ def refine(fit: idf.Fit, recordings, length: float, window: float = 2.0,
         raise ConfigError('segment and step: expected positive times [s]')
     names = tuple(fit.names)
     cross = cross_flow
-    segs = _segments(recordings, window, segment, step)
+    segs = _segments(recordings, window, segment, step, fit.velocities)
     if not segs:
         raise ConfigError('recordings: no segment to simulate (too short for the filter)')
     start_values = dict(fit.values)

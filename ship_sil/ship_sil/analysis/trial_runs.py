@@ -31,9 +31,12 @@ PULLOUT_TURN, PULLOUT_RELEASE = 60.0, 90.0  # [s]
 STANDARD = ('speed steps', 'zigzag 10/10 port first', 'zigzag 10/10 starboard first',
             'zigzag 20/20 port first', 'zigzag 20/20 starboard first', 'turn port',
             'turn starboard', 'pullout port')
-#: Fitted on by default; the rest are held out for the validation.
+#: Fitted on by default; the rest (the 20/20 zig-zag to starboard and both turning circles)
+#: are held out for the validation. The pull-out is fitted on: its turn and release pass
+#: through every yaw rate from the steady turn's to none, which the zig-zags at one speed do
+#: not, and which separates the linear yaw damping from the quadratic and cross-flow terms.
 FIT_SET = ('speed steps', 'zigzag 10/10 port first', 'zigzag 10/10 starboard first',
-           'zigzag 20/20 port first')
+           'zigzag 20/20 port first', 'pullout port')
 
 
 @dataclass(frozen=True)

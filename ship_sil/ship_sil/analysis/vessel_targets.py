@@ -62,10 +62,10 @@ def route_path(speed: float, length: float = 0.0, stop_rate: float = STOP_RATE) 
              'stop_rate': min(path.stop_rate, stop_rate)}, 'auto')
 
 
-def scenario(vessel: str, path: str, current: float) -> dict:
-    """Return the scenario mapping of one vessel target run."""
+def scenario(vessel: str, path: str, current: float, speed: float = None) -> dict:
+    """Return the scenario mapping of one vessel target run (speed: default the typical)."""
     v = load_vessel(vessel)
-    u = v.typical_speed
+    u = v.typical_speed if speed is None else float(speed)
     start = {'x': 0.0, 'y': 0.0, 'psi': 0.0, 'u': u, 'v': 0.0, 'r': 0.0}
     if path == 'line':
         p, duration = {'kind': 'line', 'speed': u, 'heading': 0.0}, DURATION['line']
