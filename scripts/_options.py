@@ -57,3 +57,16 @@ def positive(text: str) -> float:
     if value == 0.0:
         raise argparse.ArgumentTypeError(f'expected a number > 0, got {text!r}')
     return value
+
+
+def add_fit_filter(p: argparse.ArgumentParser) -> None:
+    """Add the regression's velocities, filter and span (identify_model.py, identify_vessel.py)."""
+    p.add_argument('--velocities', choices=('odometry', 'pose'), default='odometry',
+                   help="where the fit's velocities come from: the odometry's twist (default; "
+                        'a GNSS velocity and a yaw rate) or the pose differentiated (for '
+                        'odometry without velocities)')
+    p.add_argument('--window', type=positive, default=1.0, metavar='S',
+                   help='the Savitzky-Golay filter length [s] (default 1)')
+    p.add_argument('--span', type=non_negative, default=2.0, metavar='S',
+                   help='the integral of the equations [s] (default 2; 0: the equations at the '
+                        'samples, with the filtered rates)')

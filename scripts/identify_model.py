@@ -29,7 +29,7 @@ import sys
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _env  # noqa: E402
-from _options import non_negative, parser, positive  # noqa: E402
+from _options import add_fit_filter, non_negative, parser, positive  # noqa: E402
 
 PROG = 'identify_model.py'
 
@@ -50,15 +50,7 @@ def parse(argv):
     p.add_argument('--hold-out', action='append', default=None, metavar='NAME',
                    help='a manoeuvre held out for the validation (its name as the phases give '
                         "it, e.g. 'zigzag 20/20 starboard first'); may be repeated")
-    p.add_argument('--velocities', choices=('odometry', 'pose'), default='odometry',
-                   help="where the fit's velocities come from: the odometry's twist (default; "
-                        'a GNSS velocity and a yaw rate) or the pose differentiated (for '
-                        'odometry without velocities)')
-    p.add_argument('--window', type=positive, default=1.0, metavar='S',
-                   help='the Savitzky-Golay filter length [s] (default 1)')
-    p.add_argument('--span', type=non_negative, default=2.0, metavar='S',
-                   help='the integral of the equations [s] (default 2; 0: the equations at the '
-                        'samples)')
+    add_fit_filter(p)
     p.add_argument('--iv', type=int, default=3, metavar='N',
                    help='instrumental-variable iterations (default 3)')
     p.add_argument('--no-current', action='store_true',

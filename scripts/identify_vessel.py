@@ -27,8 +27,7 @@ import sys
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _env  # noqa: E402
-from _options import add_odometry_noise, current, non_negative, parser  # noqa: E402
-from _options import positive  # noqa: E402
+from _options import add_fit_filter, add_odometry_noise, current, parser, positive  # noqa: E402
 
 PROG = 'identify_vessel.py'
 
@@ -45,14 +44,7 @@ def parse(argv):
     p.add_argument('--current', type=current, default=(0.0, 0.0), metavar='M/S,DEG',
                    help='a constant current the fit is not told (speed, direction it flows '
                         'towards from +x)')
-    p.add_argument('--velocities', choices=('odometry', 'pose'), default='odometry',
-                   help="where the fit's velocities come from: the odometry's twist "
-                        '(default) or the pose differentiated')
-    p.add_argument('--window', type=positive, default=1.0, metavar='S',
-                   help='the Savitzky-Golay filter length [s] (default 1)')
-    p.add_argument('--span', type=non_negative, default=2.0, metavar='S',
-                   help='the integral of the equations [s] (default 2; 0: the equations at '
-                        'the samples, with the filtered accelerations)')
+    add_fit_filter(p)
     p.add_argument('--iv', type=int, default=None, metavar='N',
                    help='instrumental-variable iterations (default 0, 3 with noise)')
     p.add_argument('--no-cross-flow', action='store_true',
