@@ -35,5 +35,9 @@
     - controller/diagnostics|ship_interfaces/msg/ControllerDiagnostics
     - nmea/status|diagnostic_msgs/msg/DiagnosticArray
     - reference_path|nav_msgs/msg/Path|latched
+    # end condition: TOPIC:KEY=VALUE[,VALUE...], a recorded DiagnosticArray topic (empty: none)
+    until: ''
+    # how long the run goes on after the end condition was met [s]; >= 0
+    until_grace: 2.0
     # make, publish and record travelled_path and markers from the recorded odometry, reference and environment
     visuals: true

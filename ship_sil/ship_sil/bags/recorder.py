@@ -26,6 +26,15 @@ judges the stamps of ``odom`` and ``/clock`` as it records them
 (ship_sil.run.plant_check.StampJudge, on the grid of ``control_rate`` and ``duration``) and
 puts the first rule the plant broke in every later progress line and the final one, as
 ``plant_fault``; run_sil.py then ends the run.
+
+With ``until`` (``TOPIC:KEY=VALUE[,VALUE...]``, run_sil.py --until: a recorded
+diagnostic_msgs/DiagnosticArray topic) it judges the run's end condition
+(ship_sil.run.end_condition.EndCondition) on what it records there: the first message with
+a status whose KEY is one of the VALUEs meets it, and ``until_grace`` seconds later (sim
+time of /clock; without /clock, the steady clock) the run is due to end. From the moment it
+is met every progress line, and the final one, has ``end`` ({"t": its stamp [s], "said":
+what met it}); once it is due they have ``"stop": true``, and the line that first says so is
+printed at once (run_sil.py then stops the run).
 """
 
 import importlib
@@ -162,6 +171,15 @@ class RecorderNode(Node):
         if declare_simple(self, 'visuals', True, 'make, publish and record travelled_path '
                           'and markers from the recorded odometry, reference and environment'):
             self._start_visuals()
+        self.end = None
+        self.end_entry = None  # the index of the entry the end condition reads
+        self.stop_said = False
+        until = declare_simple(self, 'until', '', 'end condition: TOPIC:KEY=VALUE[,VALUE...], '
+                               'a recorded DiagnosticArray topic (empty: none)')
+        grace = declare_simple(self, 'until_grace', 2.0, 'how long the run goes on after the '
+                               'end condition was met', 's', ge=0.0)
+        if until:
+            self._start_end_condition(until, grace)
         self.live = None
         address = declare_simple(self, 'live_address', '', 'serve every recorded topic to '
                                  'Foxglove clients on HOST:PORT (empty: no server)')
@@ -169,6 +187,46 @@ class RecorderNode(Node):
                               'topic that a Foxglove client gets', 'Hz', gt=0.0, le=1000.0)
         if address:
             self._start_live(address, rate)
+
+    def _start_end_condition(self, text: str, grace: float) -> None:
+        from ship_sil.run.end_condition import EndCondition, parse_until
+        try:
+            until = parse_until(text)
+        except ValueError as exc:
+            raise ConfigError(f'until: {exc}') from None
+        name = self.resolve_topic_name(until.topic)
+        found = [i for i, e in enumerate(self.entries) if e[0].topic_name == name]
+        if not found or self.entries[found[0]][1] != 'diagnostic_msgs/msg/DiagnosticArray':
+            raise ConfigError(f'until: {name} is not a recorded diagnostic_msgs/msg/'
+                              f'DiagnosticArray topic')
+        self.end = EndCondition(until, grace)
+        self.end_entry = found[0]
+
+    def _take_end(self, data: bytes, ns: int) -> None:
+        """Feed a message of the end condition's topic to it; say at once when it is met."""
+        from diagnostic_msgs.msg import DiagnosticArray
+        try:
+            msg = deserialize_message(data, DiagnosticArray)
+        except Exception as exc:  # noqa: B902 - a payload that cannot be read meets nothing
+            self.get_logger().warning(f'until: cannot read a message: {exc}',
+                                      throttle_duration_sec=1.0)
+            return
+        statuses = [{kv.key: kv.value for kv in st.values} for st in msg.status]
+        if self.end.take(ns, statuses, time.monotonic()):
+            self.get_logger().info(f'end condition met at t = {ns * 1e-9:.3f} s: '
+                                   f'{self.end.report()["said"]}; the run ends '
+                                   f'{self.end.grace:g} s later')
+            self.check_end()
+            if not self.stop_said:
+                print(json.dumps(self.progress()), flush=True)
+
+    def check_end(self) -> None:
+        """Print a progress line at once when the end condition has just become due."""
+        if self.end is None or self.stop_said or \
+                not self.end.due(self.clock_ns, time.monotonic()):
+            return
+        self.stop_said = True
+        print(json.dumps(self.progress()), flush=True)
 
     def _start_visuals(self) -> None:
         from ship_sil.live.visuals import VisualTrack
@@ -251,11 +309,14 @@ class RecorderNode(Node):
             if self.clock_ns is None and self.ready is not None:
                 self.ready.stop()  # the plant has started
             self.clock_ns = ns
+            self.check_end()
         elif kind == 'diagnostics':
             self.diag_raw = data
             self.diag_ns = ns
         elif kind == 'reference' and self.origin_ns is None:
             self.origin_ns = ns
+        if i == self.end_entry:
+            self._take_end(data, ns)
         if self.live is not None:
             self.live.message(entry[6], data, ns)
         if self.track is not None and kind in ('odom', 'reference', 'current', 'wind'):
@@ -312,12 +373,19 @@ class RecorderNode(Node):
                'last': {e[0].topic_name: e[5] * 1e-9 for e in self.entries if e[5] is not None}}
         if self.judge is not None and self.judge.fault is not None:
             out['plant_fault'] = self.judge.fault
+        out.update(self.end_report())
         if self.diag_raw is not None:
             from ship_interfaces.msg import ControllerDiagnostics
             d = deserialize_message(self.diag_raw, ControllerDiagnostics)
             out['pos_err'] = math.hypot(d.x_e, d.y_e)
             out['psi_err'] = abs(d.psi_e)
         return out
+
+    def end_report(self) -> dict:
+        """Return the end condition's part of a progress line ({}: none, or not met)."""
+        if self.end is None or not self.end.met:
+            return {}
+        return {'end': self.end.report(), **({'stop': True} if self.stop_said else {})}
 
     def drain(self, executor) -> None:
         """Take what is still queued: until three passes in a row bring nothing new.
@@ -351,6 +419,7 @@ class RecorderNode(Node):
                'last_message': self.last_wall}
         if self.judge is not None and self.judge.fault is not None:
             out['plant_fault'] = self.judge.fault
+        out.update(self.end_report())
         return out
 
 
@@ -401,6 +470,7 @@ def main(args=None) -> int:
         last = time.monotonic()
         while not stop and node.writer.full is None:
             node.check_ready()
+            node.check_end()  # (without /clock the grace is counted here)
             executor.spin_once(timeout_sec=0.01 if node.ready and not node.ready.sent
                                else 0.1)
             if time.monotonic() - last > 0.5:  # wall time: display and flushing only

@@ -1,5 +1,9 @@
 """Command line of scripts/run_sil.py: run a scenario through the SIL and record it.
 
+A run ends at the end of its duration, or with --until when a recorded status message says
+so (ship_sil.run.end_condition): the nodes are then stopped (the loop's first, the recorder
+last, which finalises the bag) and the run counts as one that went to its end.
+
 Exit codes: 0 success, 1 a node failed, the run stalled, lost data or no external vessel
 answered, 2 bad arguments or scenario, 3 the run is complete but the controller broke its
 contract (the simulated plant rejected or ignored some of its commands:
@@ -37,6 +41,10 @@ STARTUP_TIMEOUT = 20.0
 STARTUP_MARGIN = 10.0
 #: With a foreign controller, what is wrong is said after this long at start-up [s].
 CONTROLLER_PATIENCE = 3.0
+#: How long a run goes on by default after its --until message [s of sim time].
+UNTIL_GRACE = 2.0
+#: The DiagnosticArray topics the run records of itself (relative), which --until may name.
+STATUS_TOPICS = ('plant/status', 'planner/status', 'nmea/status')
 
 
 class UsageError(Exception):
@@ -93,6 +101,15 @@ def parse_args(argv):
                    help='record this topic too, e.g. trial/phase|diagnostic_msgs/msg/'
                         'DiagnosticArray (a topic of the controller: sample 0 waits until '
                         'the recorder has matched its publisher); may be repeated')
+    p.add_argument('--until', metavar='TOPIC:KEY=VALUE[,VALUE...]',
+                   help='end the run early, --until-grace after the first message on TOPIC '
+                        '(a recorded diagnostic_msgs/msg/DiagnosticArray topic) with a status '
+                        'whose KEY is one of the VALUEs, e.g. trial/phase:phase=done,aborted; '
+                        'the duration stays the longest the run can take')
+    p.add_argument('--until-grace', type=float, default=UNTIL_GRACE, metavar='S',
+                   help='with --until: how long the run goes on after that message (sim time; '
+                        'wall time against a vessel), so that what follows it is recorded '
+                        '(default %(default)g s)')
     add_live_arguments(p, 'the run')
     p.add_argument('--no-visuals', action='store_true',
                    help='do not make, publish and record travelled_path and markers (the '
@@ -155,6 +172,8 @@ def resolve(args):
                 any(c.isspace() for c in entry):
             raise UsageError(f'--record-topic: expected NAME|package/msg/Type, e.g. '
                              f'trial/phase|diagnostic_msgs/msg/DiagnosticArray, got {entry!r}')
+    if args.until is not None:
+        check_until(args)
     if args.record_topic and args.no_record:
         raise UsageError('--record-topic: adds a topic to the bag; drop --no-record')
     if args.foxglove is not None and args.no_record:
@@ -192,6 +211,34 @@ def resolve(args):
             raise UsageError(f'--out: {bag} {why}; --overwrite replaces only a bag of '
                              f'run_sil.py or an empty directory: choose another directory')
     return scenario, bag
+
+
+def check_until(args) -> None:
+    """Raise UsageError for an --until that cannot end the run (a bad one, not recorded)."""
+    from ship_sil.run.end_condition import EXAMPLE, parse_until
+    try:
+        until = parse_until(args.until)
+    except ValueError as exc:
+        raise UsageError(f'--until: {exc}') from None
+    if not (math.isfinite(args.until_grace) and args.until_grace >= 0):
+        raise UsageError(f'--until-grace: must be a number of seconds >= 0, got '
+                         f'{args.until_grace:g}')
+    if args.no_record:
+        raise UsageError('--until: is judged on what the recorder records; drop --no-record')
+    if args.in_process:
+        raise UsageError('--until: ends a run of one process per node; drop --in-process')
+    ns = args.namespace.rstrip('/')
+
+    def absolute(name):
+        return name if name.startswith('/') else f'{ns}/{name}'
+
+    diagnostic = [e.split('|')[0] for e in args.record_topic
+                  if e.split('|')[1] == 'diagnostic_msgs/msg/DiagnosticArray']
+    if absolute(until.topic) not in {absolute(t) for t in (*diagnostic, *STATUS_TOPICS)}:
+        raise UsageError(f'--until: {until.topic} is not a recorded diagnostic_msgs/msg/'
+                         f'DiagnosticArray topic; name one of {", ".join(STATUS_TOPICS)} or '
+                         f'add it with --record-topic (e.g. --record-topic trial/phase|'
+                         f'diagnostic_msgs/msg/DiagnosticArray --until {EXAMPLE})')
 
 
 #: What a bag directory of run_sil.py may hold besides its .mcap files.
@@ -289,7 +336,7 @@ def _progress_line(progress: dict, duration: float, wall: float) -> str:
 
 def run(args) -> int:
     """Run one scenario; return the exit code."""
-    from ship_sil.run.launch import environment, node_parameters, RunFailed, SilRun
+    from ship_sil.run.launch import end_order, environment, node_parameters, RunFailed, SilRun
     from ship_sil.run.launch import software_revision, STOP_TIMEOUT
 
     def on_term(signum, frame):
@@ -338,7 +385,9 @@ def run(args) -> int:
                              args.report_timing, foreign_controller='controller' in command,
                              live=live, visuals=not args.no_visuals,
                              extra_topics=[tuple(e.split('|')) for e in args.record_topic],
-                             foreign_plant=foreign_plant(args))
+                             foreign_plant=foreign_plant(args),
+                             until=None if args.until is None else (args.until,
+                                                                    args.until_grace))
     # A simulated run gets a ROS domain of its own; an external vessel is found in the
     # caller's domain, and a driver started as the plant in the run's own.
     env = environment(isolate=args.plant != 'external')
@@ -375,6 +424,7 @@ def run(args) -> int:
     t0 = time.monotonic()
     code, wall = 0, 0.0
     watch, said = None, None
+    ended = None  # what the end condition said, when it ended the run (--until)
     try:
         if 'controller' in command or foreign_plant(args):  # say what is wrong with them
             from ship_sil.run.graph_watch import GraphWatch
@@ -383,7 +433,9 @@ def run(args) -> int:
         t_start = time.monotonic()
         last_print, last_t, last_change = 0.0, -1.0, time.monotonic()
         while sil.poll() is None:
-            time.sleep(0.05)
+            if sil.end_due.wait(0.05):  # --until: the recorder says the run ends now
+                ended = sil.progress['end']
+                break
             now = time.monotonic()
             t = sil.progress.get('t', 0.0)
             if t != last_t:
@@ -432,7 +484,7 @@ def run(args) -> int:
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # let the shut-down finish
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        killed = sil.stop()
+        killed = sil.stop(order=end_order(mode) if ended is not None else ())
         if watch is not None:
             watch.stop()
         tmp.cleanup()
@@ -441,6 +493,9 @@ def run(args) -> int:
               f'killed', file=sys.stderr)
     if tty:
         sys.stdout.write('\n')
+    if ended is not None:
+        print(f'run_sil: ended by --until: {ended["said"]} at t = {ended["t"]:.2f} s, the run '
+              f'stopped {args.until_grace:g} s later', flush=True)
     if bag is not None:
         finish_bag(bag, sil, code)
     if not code and (sil.final or {}).get('plant_fault'):  # found in the recorder's last lines
@@ -459,10 +514,15 @@ def run(args) -> int:
                   'stepping': final['last_message'] - final['first_step'],
                   'shut_down': t_end - final['last_message'], 'total': t_end - t0}
     reports = sil.reports()
+    if ended is not None:  # what the run simulated, and the samples the plant published
+        reached = sil.progress.get('t', 0.0) + scenario.period if mode != 'external' else \
+            wall
+        steps = min(scenario.steps, max(1, round(reached * scenario.control_rate)))
+        scenario = scenario.with_(duration=steps / scenario.control_rate)
     summary(scenario, bag, final.get('final'), phases, reports, mode, foreign_plant(args),
-            [e.split('|')[0] for e in args.record_topic])
+            [e.split('|')[0] for e in args.record_topic], ended=ended is not None)
     missing = incomplete(scenario, final.get('final'), reports, mode, bag is not None,
-                         foreign_plant(args))
+                         foreign_plant(args), ended=ended is not None)
     if missing:
         print(f'run_sil: the run lost data: {missing}', file=sys.stderr)
         return 1
@@ -545,11 +605,12 @@ def check_liveness(sil, mode: str, t: float, unchanged: float, now: float,
 
 
 def incomplete(scenario, recorded, reports, mode: str, record: bool,
-               foreign: bool = False) -> str:
+               foreign: bool = False, ended: bool = False) -> str:
     """Return what a finished run lost ('' for nothing): its exit code depends on it.
 
     Every published message must be in the bag (recorded = published per topic), and a
-    simulated run must have reached its end (/clock published once per step). The commands of
+    simulated run must have reached its end (/clock published once per step), unless its
+    end condition ended it (ended: run_sil.py --until). The commands of
     a controller of another project are counted by the plant from sample 0 on: before it, a
     controller may publish while the recorder's reader has not matched its writer yet.
     """
@@ -558,7 +619,7 @@ def incomplete(scenario, recorded, reports, mode: str, record: bool,
     lost = []
     if foreign:  # a plant of another project: what was recorded is what it published
         clocks = (recorded or {}).get(TOPIC_CLOCK)
-        if record and (clocks or 0) < scenario.steps:
+        if record and (clocks or 0) < scenario.steps and not ended:
             lost.append(f'the plant published {clocks or 0} of the {scenario.steps} samples '
                         f'of /clock')
         return '; '.join(lost)
@@ -573,7 +634,7 @@ def incomplete(scenario, recorded, reports, mode: str, record: bool,
                             f'received from sample 0 on')
     if mode != 'external':
         clocks = published.get(TOPIC_CLOCK)
-        if clocks is not None and clocks < scenario.steps:
+        if clocks is not None and clocks < scenario.steps and not ended:
             lost.append(f'the plant stopped after {clocks} of {scenario.steps} steps')
     return '; '.join(lost)
 
@@ -652,19 +713,24 @@ def foreign_publisher(topic: str, mode: str, foreign_plant: bool = False,
     external) every other topic is the vessel driver's, and with a simulator of another
     project (foreign_plant) the plant's.
     """
-    from ship_ros_common.topics import TOPIC_COMMAND
-    if topic.endswith('/' + TOPIC_COMMAND) or '/controller/' in topic or \
-            any(topic.endswith('/' + t.lstrip('/')) for t in controller_topics) or \
-            (mode != 'external' and not foreign_plant):
+    if controller_topic(topic, controller_topics) or (mode != 'external' and not foreign_plant):
         return 'the controller'
     return 'the plant' if foreign_plant else 'the vessel driver'
 
 
+def controller_topic(topic: str, controller_topics=()) -> bool:
+    """Tell whether a topic is the controller's: cmd_wrench, controller/*, --record-topic's."""
+    from ship_ros_common.topics import TOPIC_COMMAND
+    return topic.endswith('/' + TOPIC_COMMAND) or '/controller/' in topic or \
+        any(topic.endswith('/' + t.lstrip('/')) for t in controller_topics)
+
+
 def summary(scenario, bag, counts, phases, reports, mode='lockstep',
-            foreign_plant: bool = False, controller_topics=()) -> None:
+            foreign_plant: bool = False, controller_topics=(), ended: bool = False) -> None:
     """Print the run's outcome from its bag and the nodes' reports.
 
-    controller_topics: the topics of --record-topic (the controller's).
+    controller_topics: the topics of --record-topic (the controller's). ended: the end
+    condition stopped the run (--until; its nodes were stopped before they counted).
     """
     steps = scenario.steps
     stepping = phases['stepping']
@@ -712,6 +778,8 @@ def summary(scenario, bag, counts, phases, reports, mode='lockstep',
             said = f'{published[topic]} published'
         elif topic in received:  # from a controller of another project
             said = f'{received[topic]} received by the plant from sample 0 on'
+        elif ended and not controller_topic(topic, controller_topics):
+            said, expected = 'not counted: --until stopped its node', ''
         else:  # a node of another project's topic: nobody counted what it sent
             who = foreign_publisher(topic, mode, foreign_plant, controller_topics)
             said = f'published by {who}, not counted by the SIL' if n else \

@@ -87,7 +87,7 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
                     custom_data: dict = None, report_timing: bool = False,
                     foreign_controller: bool = False, live: dict = None,
                     visuals: bool = True, extra_topics=(),
-                    foreign_plant: bool = False) -> dict:
+                    foreign_plant: bool = False, until: tuple = None) -> dict:
     """Return {node: {parameter: value}} for a run of scenario s in mode (one of MODES).
 
     In external mode there is no simulated plant and no /clock: the other nodes run on the
@@ -102,6 +102,8 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
     lockstep plant of another project (run_sil.py --plant CMD --plant-clock sim,
     docs/plant_interface.md): the recorder judges its stamps and records its optional
     topics; the scenario's disturbances, odometry model and thrusters are its business.
+    until: (condition, grace [s]) of run_sil.py --until, judged by the recorder
+    (ship_sil.run.end_condition), None for none.
     """
     if mode not in MODES:
         raise ValueError(f'mode must be one of {MODES}, got {mode!r}')
@@ -190,6 +192,8 @@ def node_parameters(s: Scenario, record: bool, mode: str = 'lockstep', bag: Path
         }
         if foreign_plant:  # judge its stamps (ship_sil.run.plant_check)
             params['recorder'].update(check_plant=True, **common)
+        if until is not None:  # judge the end condition (ship_sil.run.end_condition)
+            params['recorder'].update(until=until[0], until_grace=float(until[1]))
     return params
 
 
@@ -275,6 +279,8 @@ class SilRun:
         self.progress = {}
         self.last_report = None  # monotonic time of the recorder's newest line
         self.final = None
+        #: Set when the recorder says the run's end condition is due (run_sil.py --until).
+        self.end_due = threading.Event()
         order = [n.strip() for n in start_order.split(',') if n.strip()]
         if sorted(order) != sorted(MODULES):
             raise ValueError(f'start order must name each of {", ".join(MODULES)} once')
@@ -312,6 +318,8 @@ class SilRun:
                 self.final = data
             else:
                 self.progress = data
+            if data.get('stop'):
+                self.end_due.set()
 
     def start(self, timeout: float = 30.0) -> None:
         """Start the nodes in the configured order; wait for the recorder to be ready.
@@ -428,26 +436,35 @@ class SilRun:
                     out['timing'][what] = json.loads(data)
         return out
 
-    def stop(self, timeout: float = STOP_TIMEOUT) -> list:
+    def stop(self, timeout: float = STOP_TIMEOUT, order=()) -> list:
         """Stop every process still running and finalise the bag; return the ones killed.
 
         Each gets SIGINT, and SIGCONT so that a stopped (SIGSTOP) process takes it too: a
         stopped recorder then still finalises its bag. What has not exited after timeout
-        seconds is killed.
+        seconds is killed. order: waves of node names, each signalled once the one before
+        has exited (the nodes it does not name go first, all at once): a run that ends
+        before its duration (run_sil.py --until, :func:`end_order`) so stops its loop in
+        order, and its recorder last, which then has everything the others sent.
         """
-        for name, proc in self.procs.items():
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-                proc.send_signal(signal.SIGCONT)
-        deadline = time.monotonic() + timeout
+        named = [n for wave in order for n in wave]
+        waves = [[n for n in self.procs if n not in named]] + \
+            [[n for n in wave if n in self.procs] for wave in order]
         killed = []
-        for name, proc in self.procs.items():
-            try:
-                proc.wait(max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-                killed.append(name)
+        for wave in waves:
+            deadline = time.monotonic() + timeout
+            for name in wave:
+                proc = self.procs[name]
+                if proc.poll() is None:
+                    proc.send_signal(signal.SIGINT)
+                    proc.send_signal(signal.SIGCONT)
+            for name in wave:
+                proc = self.procs[name]
+                try:
+                    proc.wait(max(0.1, deadline - time.monotonic()))
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait()
+                    killed.append(name)
         time.sleep(0.05)  # let the reader thread take the recorder's last line
         for f in self.logs.values():
             f.close()
@@ -500,6 +517,19 @@ class SilRun:
             node = stopped[0]
         return f'the {self.label(node)} stopped answering{self.process_state(name or node)}: ' \
             f'{why[node]}'
+
+
+def end_order(mode: str) -> tuple:
+    """Return the waves in which a run that its end condition ended is stopped (SilRun.stop).
+
+    A simulated plant first, so that it steps no further, and the planner with it; then the
+    controller, which has answered the plant's last sample by then. Against a vessel the
+    controller first (a trial node sends zero thrust on its way out), with the planner, then
+    the vessel's driver, which still forwards that zero. The recorder last, in every mode.
+    """
+    if mode == 'external':
+        return (('controller', 'planner'), ('plant',), ('recorder',))
+    return (('plant', 'planner'), ('controller',), ('recorder',))
 
 
 def wait_for_publisher(topic: str, timeout: float) -> bool:
