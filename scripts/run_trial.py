@@ -15,7 +15,11 @@ against a vessel (--plant external: a driver already running; --plant CMD: run_s
 the driver) the node runs on the wall clock with its watchdog on stale odometry. The trial
 set is a YAML file (ship_trials.trial_core; e.g. ship_trials/config/trials_paper.yaml),
 by default the vessel's standard set (ship_sil/ship_sil/analysis/trial_runs.py) with
-generous safety rules. The run lasts as long as the longest the trial can take.
+generous safety rules. The run ends GRACE (2 s) after the trial's final phase, done or
+aborted (run_sil.py --until on trial/phase): in the SIL 2 s of sim time, against a vessel 2 s
+of wall time, with zero thrust commanded and recorded meanwhile. The run's duration, the
+longest the trial can take (the trial set's time limit at most) plus MARGIN (2 s), is the
+backstop: a run that gets there without a final phase ends then, and fails.
 
 Exit codes: 0 the trial ran to its end; 4 a safety rule aborted it (the bag is complete and
 says why); 2 a bad option (one line); otherwise run_sil.py's (1 a failed run, 3 a contract
@@ -32,6 +36,10 @@ from _options import add_odometry_noise, current, parser  # noqa: E402
 PROG = 'run_trial.py'
 #: The margin of the run beyond the longest the trial can take [s].
 MARGIN = 2.0
+#: How long the run goes on after the trial's final phase (zero thrust, recorded) [s].
+GRACE = 2.0
+#: The run's end condition on trial/phase: the trial node's final phase (run_sil.py --until).
+FINAL_PHASES = 'phase=done,aborted'
 #: Against a vessel: the least odometry timeout of the default trial set [s].
 WALL_ODOM_TIMEOUT = 0.5
 
@@ -85,8 +93,11 @@ def scenario_data(args, vessel, trials) -> dict:
     """Return the scenario of the run: the vessel from rest at the origin, noise, current."""
     import math
     speed, direction = args.current
+    from ship_sil.scenario import PAPER
+    rate = PAPER.control_rate  # the scenario's rate: the duration is whole periods of it
+    longest = min(trials.longest, trials.safety.time_max) + MARGIN
     data = {'name': f'trial_{vessel.name}', 'vessel': args.vessel,
-            'duration': round(min(trials.longest, trials.safety.time_max) + MARGIN, 2),
+            'duration': math.ceil(round(longest * rate, 6)) / rate,
             'initial_state': {'x': 0.0, 'y': 0.0, 'psi': 0.0, 'u': 0.0, 'v': 0.0, 'r': 0.0},
             'seed': args.seed}
     if speed > 0:
@@ -140,11 +151,13 @@ def main(argv) -> int:
     names = ', '.join(m.name for m in trials.manoeuvres)
     where = f'the SIL with {vessel.name}' if mode == 'lockstep' else 'a vessel on the wall clock'
     print(f'{PROG}: {len(trials.manoeuvres)} manoeuvres ({names}); at most '
-          f'{scenario.duration:g} s; {where}', flush=True)
+          f'{scenario.duration:g} s, {GRACE:g} s after the trial ends; {where}', flush=True)
     code = cli.main(['--scenario', str(scenario_file), '--controller', node,
                      '--plant', args.plant, '--namespace', args.namespace,
                      '--out', str(args.out), *(['--overwrite'] if args.overwrite else []),
-                     '--record-topic', f'{TOPIC_TRIAL_PHASE}|diagnostic_msgs/msg/DiagnosticArray'])
+                     '--record-topic', f'{TOPIC_TRIAL_PHASE}|diagnostic_msgs/msg/DiagnosticArray',
+                     '--until', f'{TOPIC_TRIAL_PHASE}:{FINAL_PHASES}',
+                     '--until-grace', f'{GRACE:g}'])
     tmp.cleanup()
     if code not in (0, 3) or not (args.out / 'metadata.yaml').exists():
         return code

@@ -4,8 +4,9 @@
   each as they start, the watchdog's stale odometry and the zero on the way out;
 * scripts/run_trial.py against the paper's vessel in lockstep over DDS: a speed step and
   two zig-zags run to their end, with the phases on trial/phase in the bag and every
-  odometry sample answered once with the phase's wrench; a small geofence aborts the trial
-  and the thrust is zero from then on;
+  odometry sample answered once with the phase's wrench, and the run ends 2 s of sim time
+  after the trial's end, far before its time limit; a small geofence aborts the trial, the
+  thrust is zero from then on and the run ends 2 s later too (exit 4);
 * the node on the wall clock against odometry published by the test: stale odometry ends
   the trial with zero thrust, and Ctrl-C sends zero thrust once more;
 * scripts/identify_model.py on the lockstep bag recovers the paper's hull, and on a copy
@@ -31,7 +32,8 @@ from sil_helpers import read_mcap
 pytestmark = pytest.mark.ros
 
 #: A short trial set of the paper's ship: a speed step and zig-zags 10/10 (fitted) and 20/20
-#: to starboard (held out), 76 s at the most.
+#: to starboard (held out). Its switches end the second zig-zag at 64.34 s, long before its
+#: duration: the run's time limit is 134 s (132 s at the most, and the margin).
 SHORT = '''
 safety: {geofence_radius: 100.0, speed_max: 1.2, time_max: 300.0, odom_timeout: 0.5}
 manoeuvres:
@@ -39,7 +41,7 @@ manoeuvres:
   - {kind: zigzag, surge: 21.0, moment: 10.0, approach: 6.0, angle: 10.0, switches: 4,
      duration: 20.0}
   - {kind: zigzag, surge: 21.0, moment: -10.0, approach: 6.0, angle: 20.0, switches: 3,
-     duration: 22.0}
+     duration: 80.0}
 '''
 #: The paper's hull.
 PAPER = {'m11': 200.0, 'm22': 250.0, 'm33': 80.0, 'd11': 70.0, 'd22': 100.0, 'd33': 50.0}
@@ -171,6 +173,35 @@ def test_the_trial_node_runs_a_trial_set_in_lockstep_with_its_phases_in_the_bag(
         i = int(np.searchsorted(starts, ns, side='right')) - 1
         assert (tau_u, tau_r) == wrenches[i], (ns, i)
     assert starts[-1] < odom[-1]  # done before the run ended: zero thrust in the margin
+    assert_ended_soon_after(bag, proc, msgs, 'done', limit=134.0)
+
+
+def assert_ended_soon_after(bag, proc, msgs, phase, limit):
+    """Assert that the run ended 2 s of sim time after the trial's end, its bag complete.
+
+    The recorder says the end is due at the /clock sample 2 s after the final phase; the
+    plant may have stepped a few more samples before it took SIGINT (well under 1 s at 50 Hz
+    on a loaded machine), never fewer. Each sample is answered once, and the bag's index and
+    metadata agree with its messages.
+    """
+    from rosbags.highlevel import AnyReader
+    assert 'run_sil: ended by --until: trial/phase: phase=' + phase in proc.stdout, proc.stdout
+    assert f'at most {limit:g} s' in proc.stdout
+    end = [m for _, m, _ in msgs['/ship/trial/phase']][-1]
+    assert kv(end, 'phase') == phase and kv(end, 'manoeuvre') == '-1'
+    t_end = stamp(end) * 1e-9
+    last = {topic: max(stamp(m) for _, m, _ in msgs[f'/ship/{topic}']) * 1e-9
+            for topic in ('odom', 'cmd_wrench')}
+    last['/clock'] = max(m.clock.sec + m.clock.nanosec * 1e-9 for _, m, _ in msgs['/clock'])
+    for topic, t in last.items():
+        assert t_end + 2.0 - 0.021 <= t < t_end + 3.0, (topic, t, t_end)
+        assert t < limit - 30.0
+    odom = [stamp(m) for _, m, _ in msgs['/ship/odom']]
+    assert [c[0] for c in commands(msgs)] == odom  # the last sample answered too
+    assert all(c[1:] == (0.0, 0.0) for c in commands(msgs) if c[0] >= stamp(end))
+    assert (bag / 'metadata.yaml').exists()
+    with AnyReader([bag]) as reader:
+        assert reader.message_count == sum(len(v) for v in msgs.values())
 
 
 def kv(msg, key):
@@ -184,7 +215,7 @@ def commands(msgs) -> list:
 
 def test_a_geofence_breach_ends_the_trial_with_zero_thrust(tmp_path):
     trials = trial_file(tmp_path, 'safety: {geofence_radius: 1.0, odom_timeout: 0.5}\n'
-                        'manoeuvres: [{kind: speed_steps, forces: [21.0], hold: 12.0}]\n')
+                        'manoeuvres: [{kind: speed_steps, forces: [21.0], hold: 60.0}]\n')
     proc = script('run_trial.py', '--trial-set', trials, '--out', tmp_path / 'bag')
     assert proc.returncode == 4, proc.stdout[-2000:] + proc.stderr[-2000:]
     line = [x for x in proc.stderr.splitlines() if x.startswith('run_trial.py:')]
@@ -201,6 +232,7 @@ def test_a_geofence_breach_ends_the_trial_with_zero_thrust(tmp_path):
     assert len(after) > 50 and all(c[1:] == (0.0, 0.0) for c in after)
     x = [m.pose.pose.position.x for _, m, _ in msgs['/ship/odom'] if stamp(m) <= t_abort]
     assert 1.0 < x[-1] < 1.05  # it went out just there (0.3 m/s, 50 Hz)
+    assert_ended_soon_after(tmp_path / 'bag', proc, msgs, 'aborted', limit=62.0)
 
 
 # --- the wall clock ------------------------------------------------------------------------
@@ -272,13 +304,17 @@ def test_stale_odometry_on_the_wall_clock_and_ctrl_c_end_with_zero_thrust(tmp_pa
 
 
 def test_run_trial_sails_the_emulated_vessel_through_its_driver(vessel_env, tmp_path):
-    """--plant CMD (the NMEA driver) against the vessel emulator: the wall clock, resampled."""
+    """--plant CMD (the NMEA driver) against the vessel emulator: the wall clock, resampled.
+
+    The zig-zag's switches end the trial long before the run's time limit (50 s): the run
+    ends 2 s of wall time after its final phase.
+    """
     from ship_sil.analysis.trial_bags import manoeuvres, read_trial_bag
     from test_vessel import driver_plant, free_udp_ports, start_emulator, stop
     trials = trial_file(tmp_path, 'safety: {geofence_radius: 50.0, odom_timeout: 0.5}\n'
                         'manoeuvres:\n  - {kind: speed_steps, forces: [10.5, 21.0], hold: 3.0}\n'
                         '  - {kind: zigzag, surge: 21.0, moment: 10.0, approach: 2.0, '
-                        'angle: 10.0, switches: 2, duration: 8.0}\n')
+                        'angle: 10.0, switches: 2, duration: 40.0}\n')
     ports = free_udp_ports(2)
     emu = start_emulator(vessel_env, ports, tmp_path)
     try:
@@ -291,6 +327,7 @@ def test_run_trial_sails_the_emulated_vessel_through_its_driver(vessel_env, tmp_
         assert stop(emu) == 0
     assert 'a vessel on the wall clock' in proc.stdout
     assert 'run_trial.py: the trial ran to its end at t = 1' in proc.stdout
+    assert 'run_sil: ended by --until: trial/phase: phase=done' in proc.stdout
     assert 'trial/phase' in proc.stdout and 'published by the controller' in proc.stdout
     tb = read_trial_bag(tmp_path / 'bag')
     assert tb.mode == 'external' and tb.end.phase == 'done'
@@ -301,6 +338,12 @@ def test_run_trial_sails_the_emulated_vessel_through_its_driver(vessel_env, tmp_
     odom = {stamp(m) for _, m, _ in msgs['/ship/odom']}
     cmds = [stamp(m) for _, m, _ in msgs['/ship/cmd_wrench']]
     assert sum(ns in odom for ns in cmds) >= 0.95 * len(odom)  # answered, stamped like it
+    # the run ended 2 s of wall time after the trial (the vessel's stamps are wall time),
+    # the time it takes to stop the nodes aside, far before its time limit
+    t0 = min(odom)
+    t_end = (stamp(msgs['/ship/trial/phase'][-1][1]) - t0) * 1e-9
+    t_last = (max(odom) - t0) * 1e-9
+    assert 2.0 <= t_last - t_end < 10.0 and t_last < 40.0, (t_end, t_last)
 
 
 # --- identification from the bags ----------------------------------------------------------
