@@ -4,6 +4,7 @@
 python scripts/identify_model.py BAG [BAG ...] --out FILE [--structure paper|coupled|nonlinear]
     [--vessel NAME|FILE] [--hold-out NAME ...] [--window S] [--span S] [--iv N]
     [--no-current] [--max-gap S] [--figures DIR]
+    [--wrench commands|setpoints]
 
 Reads the bags of scripts/run_trial.py (or of any run with the trial node): the odometry,
 the commands and the trial's phases, which split each bag into its manoeuvres. A
@@ -19,6 +20,9 @@ freedom and the validation of each held-out manoeuvre (heading, surge, yaw rate,
 and writes the fitted hull as a vessel file: the limits, thrusters and gains of --vessel
 (default: the vessel the bags' scenario names), with the provenance. --figures DIR: one PNG
 per held-out manoeuvre of measured against simulated heading, surge speed and yaw rate.
+--wrench setpoints: the wrench fitted on is the one the thrusters made of their recorded
+setpoints (thrusters/setpoint) through the vessel file's actuator model
+(ship_sil/ship_sil/analysis/actuator_wrench.py), not the commanded one (the default).
 
 Exit codes: 0 whatever the numbers; 1 the fitted coefficients are no valid hull; 2 a bad
 option or bag (one line).
@@ -68,6 +72,10 @@ def parse(argv):
     p.add_argument('--max-gap', type=positive, default=0.5, metavar='S',
                    help='the longest gap in the odometry that the resampling bridges (default '
                         '0.5 s)')
+    p.add_argument('--wrench', choices=('commands', 'setpoints'), default='commands',
+                   help='the wrench fitted on: the commanded one (default; what acted on a '
+                        "vessel without actuator dynamics) or the one the vessel file's "
+                        'thrusters make of their recorded setpoints (thrusters/setpoint)')
     p.add_argument('--figures', type=Path, metavar='DIR',
                    help='write measured against simulated responses of the held-out '
                         'manoeuvres as PNGs into DIR')
@@ -95,16 +103,21 @@ def held_out(name: str, chosen) -> bool:
 
 def load(args) -> tuple:
     """Return ([(bag name, Recording, phases)], TrialBags) of the bags' finished manoeuvres."""
-    from ship_sil.analysis.trial_bags import manoeuvres, read_trial_bag
-    out, bags = [], []
-    for i, path in enumerate(args.bags):
-        tb = read_trial_bag(path, args.max_gap)
-        bags.append(tb)
+    from ship_sil.analysis.trial_bags import read_trial_bag
+    bags = [read_trial_bag(path, args.max_gap) for path in args.bags]
+    return split(bags), bags
+
+
+def split(bags) -> list:
+    """Return [(Recording, phases)] of the trial bags' finished manoeuvres."""
+    from ship_sil.analysis.trial_bags import manoeuvres
+    out = []
+    for i, tb in enumerate(bags):
         for rec, phases in manoeuvres(tb):
-            if len(args.bags) > 1:
+            if len(bags) > 1:
                 rec.name = f'{rec.name} (bag {i + 1})'
             out.append((rec, phases))
-    return out, bags
+    return out
 
 
 def base_vessel(args, bags) -> str:
@@ -150,6 +163,12 @@ def main(argv) -> int:
         runs, bags = load(args)
         base = base_vessel(args, bags)
         vessel = load_vessel(base, '--vessel')
+        from ship_sil.analysis import actuator_wrench as aw
+        wrench = aw.WRENCHES[args.wrench]
+        if args.wrench == 'setpoints':
+            bags = [aw.setpoint_wrench(tb, vessel) for tb in bags]
+            runs = split(bags)
+            wrench += f' of {vessel.name}'
     except (BagError, ConfigError, ValueError) as exc:
         print(f'{PROG}: {exc}', file=sys.stderr)
         return 2
@@ -209,6 +228,7 @@ def main(argv) -> int:
           f'{resampled} resampled onto a uniform grid '
           f'({sum(tb.dropped for tb in bags)} samples bridged)'
           + ('; refined by output error' if args.output_error else '')
+          + f'; the wrench from {wrench}'
           + (f'; input delay {delay} periods ({delay * recs[0].period:.3g} s)'
              if args.delay > 0 else ''))
     for line in report.interval_lines(fitted, truth_of(bags, names)):
@@ -248,7 +268,8 @@ def main(argv) -> int:
                 if args.delay > 0 else '') +
              ') on the manoeuvres '
              f'{", ".join(r.name for r, _ in fit_runs)} of the bags '
-             f'{", ".join(str(b) for b in args.bags)}, with a fitted current ({vx:.4g}, '
+             f'{", ".join(str(b) for b in args.bags)} (the wrench from {wrench}), with a '
+             f'fitted current ({vx:.4g}, '
              f'{vy:.4g}) m/s. Fit R^2 surge {fitted.r2[0]:.4f}, yaw {fitted.r2[2]:.4f}. Not '
              f'identifiable: {", ".join(k for k, _ in bad) or "none"}. Validated by simulation '
              f'on held-out manoeuvres: {val}. The limits, thrusters, nominal point and gains '

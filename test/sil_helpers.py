@@ -66,6 +66,16 @@ def read_mcap(bag: Path) -> dict:
     return out
 
 
+def fitted_coefficients(stdout: str, names) -> dict:
+    """Return {name: value} of the coefficient table an identification script printed."""
+    out = {}
+    for line in stdout.splitlines():
+        parts = line.split()
+        if parts and parts[0] in names:
+            out[parts[0]] = float(parts[1])
+    return out
+
+
 def run_campaign(spec: Path, out: Path, *args):
     """Run scripts/campaign.py spec --out out with args; return the CompletedProcess."""
     return subprocess.run([sys.executable, 'scripts/campaign.py', str(spec), '--out', str(out),

@@ -26,7 +26,7 @@ import time
 from conftest import ROOT
 import numpy as np
 import pytest
-from sil_helpers import read_mcap
+from sil_helpers import fitted_coefficients, read_mcap
 
 pytestmark = pytest.mark.ros
 
@@ -305,12 +305,7 @@ def test_run_trial_sails_the_emulated_vessel_through_its_driver(vessel_env, tmp_
 
 # --- identification from the bags ----------------------------------------------------------
 def fitted(stdout: str) -> dict:
-    out = {}
-    for line in stdout.splitlines():
-        parts = line.split()
-        if parts and parts[0] in PAPER:
-            out[parts[0]] = float(parts[1])
-    return out
+    return fitted_coefficients(stdout, PAPER)
 
 
 def test_identify_model_recovers_the_paper_hull_from_the_trial_bag(trial_bag, tmp_path):

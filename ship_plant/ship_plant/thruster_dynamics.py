@@ -15,6 +15,10 @@ Each angle then turns towards its allocated one at its slew rate (clipped to its
 the wrench over the period is made at the period's mean angles and inputs: an azimuth's
 thrust along its direction, a rudder's force at the inflow of that velocity and its
 propeller's thrust (``ship_core.rudder``).
+
+What follows the allocation, from the input and angle setpoints on, is
+:meth:`SimulatedThrusters.follow`: the one model of the thrusters, which the plant steps and
+a replay of recorded setpoints (``ship_sil.analysis.actuator_wrench``) calls alone.
 """
 
 import math
@@ -54,19 +58,50 @@ class SimulatedThrusters:
         velocity: the ship's (u, v, r) through the water at the period's start (used by
         azimuths and rudders only).
         """
-        if self.steered:
-            return self._step_steered(tau_u, tau_r, velocity)
         t = self.thrusters
-        allocation = self.allocator.allocate(tau_u, tau_r)
+        if self.steered:
+            velocity = velocity or (0.0, 0.0, 0.0)
+            allocation = self.allocator.allocate(tau_u, tau_r, velocity, self.thrusts,
+                                                 self.angles)
+            angles = allocation.angles
+        else:
+            allocation, angles = self.allocator.allocate(tau_u, tau_r), ()
         self.setpoints = list(allocation.thrusts)
-        self.targets = [t.input_for(i, thrust) for i, thrust in enumerate(self.setpoints)]
-        self._move_propellers()
-        surge = sway = yaw = 0.0
-        for (cu, cv, cr), made in zip(self.columns, self.thrusts):
-            surge += cu * made
-            sway += cv * made
-            yaw += cr * made
+        targets = [t.input_for(i, thrust) for i, thrust in enumerate(self.setpoints)]
+        surge, sway, yaw = self.follow(targets, angles, velocity)
         return surge, sway, yaw, allocation.saturated
+
+    def follow(self, targets, angles=(), velocity=None) -> tuple:
+        """Return (surge, sway, yaw) the thrusters make over one period towards setpoints.
+
+        targets: each propeller's input setpoint, held over the period (the inputs of
+        ``thrusters/setpoint``); angles: with azimuths or rudders, an angle setpoint per
+        thruster [rad] (as ``SteeredAllocation.angles``: only the azimuths' and the rudders'
+        are used), else none; velocity: the ship's (u, v, r) through the water at the
+        period's start (azimuths and rudders only).
+        What :meth:`step` does after the allocation; a replay of recorded setpoints calls it
+        alone (ship_sil.analysis.actuator_wrench).
+        """
+        self.targets = list(targets)
+        self._move_propellers()
+        if not self.steered:
+            surge = sway = yaw = 0.0
+            for (cu, cv, cr), made in zip(self.columns, self.thrusts):
+                surge += cu * made
+                sway += cv * made
+                yaw += cr * made
+            return surge, sway, yaw
+        t = self.thrusters
+        velocity = velocity or (0.0, 0.0, 0.0)
+        self.angle_setpoints = list(angles)
+        before, self.angles = self.angles, slewed(t, self.angles, self.angle_setpoints,
+                                                  self.period)
+        self.angle_rates = [(a1 - a0) / self.period for a0, a1 in zip(before, self.angles)]
+        mean = [0.5 * (a0 + a1) for a0, a1 in zip(before, self.angles)]
+        flows = {i: rudder.inflow(t, i, *velocity, self.thrusts[i]) for i in t.rudders}
+        for i, flow in flows.items():
+            self.normal_forces[i] = rudder.normal_force(t, i, flow, mean[i])
+        return self.allocator.wrench(self.thrusts, mean, velocity, flows)
 
     def _move_propellers(self) -> None:
         """Move each propeller towards its target input; set the thrusts made over the period."""
@@ -79,23 +114,3 @@ class SimulatedThrusters:
                 n1 = min(max(n1, n0 - step), n0 + step)
             self.inputs[i] = n1
             self.thrusts[i] = t.thrust(i, 0.5 * (n0 + n1))
-
-    def _step_steered(self, tau_u: float, tau_r: float, velocity) -> tuple:
-        """Step with azimuths or rudders (module docstring)."""
-        t = self.thrusters
-        velocity = velocity or (0.0, 0.0, 0.0)
-        allocation = self.allocator.allocate(tau_u, tau_r, velocity, self.thrusts,
-                                             self.angles)
-        self.setpoints = list(allocation.thrusts)
-        self.angle_setpoints = list(allocation.angles)
-        self.targets = [t.input_for(i, thrust) for i, thrust in enumerate(self.setpoints)]
-        self._move_propellers()
-        before, self.angles = self.angles, slewed(t, self.angles, allocation.angles,
-                                                  self.period)
-        self.angle_rates = [(a1 - a0) / self.period for a0, a1 in zip(before, self.angles)]
-        mean = [0.5 * (a0 + a1) for a0, a1 in zip(before, self.angles)]
-        flows = {i: rudder.inflow(t, i, *velocity, self.thrusts[i]) for i in t.rudders}
-        for i, flow in flows.items():
-            self.normal_forces[i] = rudder.normal_force(t, i, flow, mean[i])
-        surge, sway, yaw = self.allocator.wrench(self.thrusts, mean, velocity, flows)
-        return surge, sway, yaw, allocation.saturated

@@ -15,6 +15,13 @@ an interpolation over it would invent the motion.
 
 Each manoeuvre is the span from its first phase to the next manoeuvre's (or the trial's
 end); a manoeuvre that a safety rule cut short (the trial aborted in it) is left out.
+
+A bag of a vessel with thrusters also holds what they were told, ``thrusters/setpoint``
+(sensor_msgs/JointState, one message per period stamped at its start: ship_plant.plant_node).
+Its entries are kept on the grid as the commands are, held from their stamp: each
+thruster's input (``velocity``) and each ``<name>/angle`` entry's angle (``position``), NaN
+before the first setpoint; :mod:`ship_sil.analysis.actuator_wrench` makes the wrench of
+them.
 """
 
 from dataclasses import dataclass, field
@@ -31,6 +38,7 @@ from ship_sil.bags.mcap_io import bag_metadata, BagError, stream_messages
 PHASE_TOPIC = 'trial/phase'
 ODOM_TOPIC = 'odom'
 COMMAND_TOPIC = 'cmd_wrench'
+SETPOINT_TOPIC = 'thrusters/setpoint'
 #: The longest gap between two odometry samples that the resampling bridges [s].
 MAX_GAP = 0.5
 #: Stamps within this fraction of the period of the grid are taken as on it.
@@ -59,13 +67,15 @@ class TrialBag:
     bag: Path
     t: np.ndarray
     state: np.ndarray  # (n, 6): x, y, psi (unwrapped), u, v, r over ground
-    tau: np.ndarray  # (n, 2): tau_u, tau_r acting from t[i] to t[i + 1]
+    tau: np.ndarray  # (n, 2): tau_u, tau_r acting from t[i] to t[i + 1] (n, 3: and tau_v)
     phases: list
     period: float
     resampled: bool  # the stamps were not uniform (a wall-clock bag): resampled
     dropped: int  # odometry samples missing from the grid (bridged by the interpolation)
     scenario: dict = field(default_factory=dict)
     mode: str = ''  # the run's time base: lockstep, realtime or external (a vessel)
+    setpoints: np.ndarray = None  # (n, k): the thrusters/setpoint entries held (None: none)
+    setpoint_names: tuple = ()  # the names of those entries
 
     @property
     def end(self):
@@ -89,7 +99,7 @@ def read_trial_bag(bag, max_gap: float = MAX_GAP) -> TrialBag:
     :raises ConfigError: odometry with a gap longer than max_gap [s]
     """
     bag = Path(bag)
-    odom, cmds, phases = {}, {}, []
+    odom, cmds, phases, setpoints, names = {}, {}, [], {}, None
     for topic, _, msg in stream_messages(bag, skip_types=VISUAL_TYPES):
         if msg is None:
             continue
@@ -103,6 +113,12 @@ def read_trial_bag(bag, max_gap: float = MAX_GAP) -> TrialBag:
             cmds[ns] = (msg.wrench.force.x, msg.wrench.torque.z)
         elif topic.endswith('/' + PHASE_TOPIC) and msg.status:
             phases.append(msg)
+        elif topic.endswith('/' + SETPOINT_TOPIC):
+            names = _setpoint_names(msg, names, bag)
+            ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            pos = msg.position if len(msg.position) else np.zeros(len(names))
+            setpoints[ns] = [float(p if n.endswith('/angle') else v)
+                             for n, v, p in zip(names, msg.velocity, pos)]
     for what, data, topic in (('odometry', odom, ODOM_TOPIC), ('commands', cmds, COMMAND_TOPIC)):
         if len(data) < 3:
             raise BagError(f'{bag}: {len(data)} messages of {what} ({topic}); a trial bag '
@@ -119,11 +135,29 @@ def read_trial_bag(bag, max_gap: float = MAX_GAP) -> TrialBag:
     tau = np.array([cmds[int(k)] for k in ct])
     grid, state_g, tau_g, resampled, dropped = resample(t, state, (ct - t0) * 1e-9, tau,
                                                         max_gap, str(bag))
+    period = float(np.median(np.diff(grid)))
+    held_setpoints = None
+    if setpoints:
+        st = np.array(sorted(setpoints), dtype=np.int64)
+        held_setpoints = held(grid, period, (st - t0) * 1e-9,
+                              np.array([setpoints[int(k)] for k in st]), math.nan)
     custom = bag_metadata(bag)
     scenario = yaml_io.load(custom['scenario']) if 'scenario' in custom else {}
     return TrialBag(bag, grid, state_g, tau_g, [_phase_of(m, t0) for m in phases],
-                    float(np.median(np.diff(grid))), resampled, dropped, scenario or {},
-                    custom.get('mode', ''))
+                    period, resampled, dropped, scenario or {}, custom.get('mode', ''),
+                    held_setpoints, tuple(names or ()))
+
+
+def _setpoint_names(msg, names, bag) -> list:
+    """Return the entries of a thrusters/setpoint message, refusing a change or a short one."""
+    now = list(msg.name)
+    if names is not None and now != names:
+        raise BagError(f'{bag}: the entries of {SETPOINT_TOPIC} change from '
+                       f'{", ".join(names)} to {", ".join(now)}')
+    if len(msg.velocity) != len(now) or len(msg.position) not in (0, len(now)):
+        raise BagError(f'{bag}: a {SETPOINT_TOPIC} message has {len(now)} names but '
+                       f'{len(msg.velocity)} velocities and {len(msg.position)} positions')
+    return now
 
 
 def resample(t: np.ndarray, state: np.ndarray, cmd_t: np.ndarray, cmd: np.ndarray,
@@ -163,10 +197,18 @@ def resample(t: np.ndarray, state: np.ndarray, cmd_t: np.ndarray, cmd: np.ndarra
         lo = np.abs(t[np.clip(nearest - 1, 0, len(t) - 1)] - grid)
         hi = np.abs(t[np.clip(nearest, 0, len(t) - 1)] - grid)
         dropped = int(np.sum(np.minimum(lo, hi) > 0.5 * period))
-    # the newest command stamped no later than each grid time (a tolerance for float stamps)
-    idx = np.searchsorted(cmd_t, grid + SAME_TIME * period, side='right') - 1
-    tau = np.where(idx[:, None] >= 0, cmd[np.clip(idx, 0, None)], 0.0)
-    return grid, out, tau, not on_grid, dropped
+    return grid, out, held(grid, period, cmd_t, cmd), not on_grid, dropped
+
+
+def held(grid: np.ndarray, period: float, t: np.ndarray, values: np.ndarray,
+         before: float = 0.0) -> np.ndarray:
+    """Return the newest of values (rows, stamped t [s]) no later than each grid time.
+
+    before: the value at the grid times before the first stamp. A stamp within SAME_TIME
+    periods after a grid time counts as on it (float stamps).
+    """
+    idx = np.searchsorted(t, grid + SAME_TIME * period, side='right') - 1
+    return np.where(idx[:, None] >= 0, values[np.clip(idx, 0, None)], before)
 
 
 def manoeuvres(tb: TrialBag) -> list:
@@ -198,6 +240,7 @@ def manoeuvres(tb: TrialBag) -> list:
         s, tau = tb.state[sel], tb.tau[sel]
         phases = [p for p in tb.phases if p.manoeuvre == i]
         rec = Recording(phases[0].name, tb.t[sel], s[:, 0], s[:, 1], s[:, 2], s[:, 3],
-                        s[:, 4], s[:, 5], tau[:, 0], tau[:, 1])
+                        s[:, 4], s[:, 5], tau[:, 0], tau[:, 1],
+                        tau[:, 2] if tau.shape[1] > 2 else None)
         out.append((rec, phases))
     return out
