@@ -151,9 +151,9 @@ def test_with_lagging_propellers_the_setpoints_recover_the_hull_and_the_commands
         held = recs['zigzag 20/20 starboard first']
         heading[label] = idf.compare(held, idf.simulate(f.model, held))['heading_rms']
     good, bad = err['setpoints'], err['commands']
-    # measured: m11, d11 0.01 %; m22, d22, m23, m33, d33, n_rr 0.1-1.5 %; cd 5 %
-    for k in ('m11', 'd11'):
-        assert abs(good[k]) < 1e-3, (k, good[k])
+    # measured: m11 0.002 %, d11 0.006 %; m22, d22, m23, m33, d33, n_rr 0.1-1.5 %; cd 5 %
+    # (with the velocities from the odometry: d11 0.1 %, the others up to 1.3 %, cd 0.1 %)
+    assert abs(good['m11']) < 1e-3 and abs(good['d11']) < 5e-3, good
     for k in ('m22', 'd22', 'm23', 'm33', 'd33', 'n_rr'):
         assert abs(good[k]) < 0.03, (k, good[k])
     assert abs(good['cd']) < 0.15
@@ -231,9 +231,10 @@ def test_identify_model_fits_a_bags_setpoints_through_the_actuator_model(otter_b
         notes = load_vessel(str(out)).source.notes
         assert f'(the wrench from {said})' in ' '.join(notes.split()), notes
     # measured: m11 0.01 %, d11 0.04 %, the others 0.1-0.9 %; the held-out zig-zag's
-    # heading RMS 0.004 deg. From the commands: m11 +18 %, m33 +181 %, 4.4 deg.
+    # heading RMS 0.004 deg (with the velocities from the odometry: m11 0.02 %, d11 0.1 %,
+    # the others up to 1.1 %, 0.012 deg). From the commands: m11 +18 %, m33 +181 %, 4.4 deg.
     good, bad = errors['setpoints'], errors['commands']
-    assert good['m11'] < 1e-3 and good['d11'] < 1e-3, good
+    assert good['m11'] < 1e-3 and good['d11'] < 5e-3, good
     assert max(good.values()) < 0.03, good
     assert bad['m11'] > 0.1 and max(bad.values()) > 1.0, bad
     assert heading['setpoints'] < 0.1 and heading['commands'] > 1.0, heading
