@@ -484,6 +484,8 @@ def run(args) -> int:
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # let the shut-down finish
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        if watch is not None:  # the graph as the run had it: not its nodes stopping
+            watch.freeze()
         killed = sil.stop(order=end_order(mode) if ended is not None else ())
         if watch is not None:
             watch.stop()

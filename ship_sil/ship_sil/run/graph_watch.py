@@ -24,6 +24,7 @@ class GraphWatch:
         self.latest = None
         self.seen = None  # the newest snapshot that shows the controller's endpoints
         self._said = (None, [])  # (snapshot, its diagnosis): each snapshot diagnosed once
+        self._frozen = False  # no snapshot taken from here on (the run's nodes are stopping)
         self.proc = subprocess.Popen(
             [sys.executable, '-m', 'ship_sil.tools.graph_probe', '--period', f'{period:g}'],
             env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
@@ -31,6 +32,8 @@ class GraphWatch:
 
     def _read(self) -> None:
         for line in self.proc.stdout:
+            if self._frozen:
+                continue
             try:
                 self.latest = json.loads(line)
             except ValueError:
@@ -79,6 +82,14 @@ class GraphWatch:
         if not problems and 'stopped answering' in failure:
             problems = [STALL_HINT]
         return problems
+
+    def freeze(self) -> None:
+        """Keep the snapshots as they are from now on.
+
+        What the run's nodes show while they stop is no fault of theirs (a stopping
+        controller's endpoints go one by one).
+        """
+        self._frozen = True
 
     def stop(self) -> None:
         """Stop the probe."""
