@@ -19,4 +19,4 @@ manoeuvres:
   - {kind: zigzag, surge: 21.0, moment: -10.0, approach: 20.0, angle: 20.0, switches: 6,
      duration: 200.0}
   - {kind: turn, surge: 21.0, moment: 10.0, approach: 20.0, duration: 60.0}
-  - {kind: pullout, surge: 21.0, moment: -10.0, approach: 20.0, duration: 40.0, release: 40.0}
+  - {kind: pullout, surge: 21.0, moment: 10.0, approach: 20.0, duration: 40.0, release: 40.0}
