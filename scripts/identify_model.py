@@ -131,9 +131,10 @@ def base_vessel(args, bags) -> str:
 def truth_of(bags, names) -> dict:
     """Return the true coefficients of SIL runs (the scenario's hull), else {}.
 
-    Against a vessel (mode external) the scenario's hull is not the vessel's: none is known.
+    Against a vessel (mode external) or a simulator of another project (its plant a command)
+    the scenario's hull is not the plant's: none is known.
     """
-    if any(tb.mode == 'external' for tb in bags):
+    if any(tb.mode == 'external' or tb.plant != 'sim' for tb in bags):
         return {}
     hulls = [tb.scenario.get('hull') for tb in bags]
     if not hulls or any(not isinstance(h, dict) for h in hulls) or \

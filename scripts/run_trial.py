@@ -3,7 +3,8 @@
 
 python scripts/run_trial.py [--vessel NAME] [--trial-set FILE] [--out DIR] [--overwrite]
     [--position-noise M] [--heading-noise DEG] [--velocity-noise M/S] [--current M/S,DEG]
-    [--seed N] [--plant sim|external|CMD] [--namespace NS]
+    [--seed N] [--plant sim|external|CMD] [--plant-clock wall|sim] [--realtime]
+    [--namespace NS]
 
 The trial node (ship_trials/ship_trials/trial_node.py) is the run's controller, started by
 run_sil.py's --controller mechanism (docs/controller_interface.md): it answers each odometry
@@ -12,7 +13,10 @@ records with the odometry and the commands. In the SIL (--plant sim, the default
 plant is the library vessel --vessel in lockstep, from rest at the origin, with the
 odometry noise and the current given (the scenario's odometry and disturbance fields);
 against a vessel (--plant external: a driver already running; --plant CMD: run_sil starts
-the driver) the node runs on the wall clock with its watchdog on stale odometry. The trial
+the driver) the node runs on the wall clock with its watchdog on stale odometry; against a
+simulator of another project (--plant CMD --plant-clock sim: it publishes /clock and keeps
+the plant contract of docs/plant_interface.md) in lockstep, or on the wall clock with
+--realtime. The trial
 set is a YAML file (ship_trials.trial_core; e.g. ship_trials/config/trials_paper.yaml),
 by default the vessel's standard set (ship_sil/ship_sil/analysis/trial_runs.py) with
 generous safety rules. The run ends GRACE (2 s) after the trial's final phase, done or
@@ -63,8 +67,20 @@ def parse(argv):
     p.add_argument('--plant', default='sim', metavar='sim|external|CMD',
                    help='sim: the SIL (lockstep, default); external or CMD: a vessel through '
                         'its driver, on the wall clock (run_sil.py --plant)')
+    p.add_argument('--plant-clock', choices=('wall', 'sim'), default='wall',
+                   help="with --plant CMD: wall (a vessel's driver, default) or sim (a "
+                        'simulator of another project that publishes /clock and steps in '
+                        'lockstep: docs/plant_interface.md)')
+    p.add_argument('--realtime', action='store_true',
+                   help='with --plant-clock sim: the simulator paces itself on the wall clock '
+                        '(run_sil.py --realtime)')
     p.add_argument('--namespace', default='/ship', help='ROS namespace of the run (/ship)')
     args = p.parse_args(argv)
+    if args.plant_clock == 'sim' and args.plant in ('sim', 'external'):
+        p.error('--plant-clock sim: is for --plant CMD, a simulator of another project')
+    if args.realtime and args.plant_clock != 'sim':
+        p.error('--realtime: is for --plant CMD --plant-clock sim (a vessel runs on the wall '
+                'clock anyway)')
     if not 0 <= args.seed < 2 ** 31:
         p.error(f'--seed: expected 0 to {2 ** 31 - 1}, got {args.seed}')
     noisy = args.position_noise or args.heading_noise or args.velocity_noise or \
@@ -145,15 +161,20 @@ def main(argv) -> int:
     if args.out is None:
         stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ')
         args.out = cli.ROOT / 'bags' / f'{stamp}_trial_{vessel.name}'
-    mode = 'lockstep' if args.plant == 'sim' else 'wall'
+    stepped = args.plant == 'sim' or (args.plant_clock == 'sim' and not args.realtime)
+    mode = 'lockstep' if stepped else 'wall'
     node = (f'{{python}} -m ship_trials.trial_node --ros-args -r __ns:={{namespace}} '
             f'-p trial_set:={trial_file} -p mode:={mode}')
     names = ', '.join(m.name for m in trials.manoeuvres)
-    where = f'the SIL with {vessel.name}' if mode == 'lockstep' else 'a vessel on the wall clock'
+    where = f'the SIL with {vessel.name}' if args.plant == 'sim' else \
+        'a simulator of another project' + (' in lockstep' if stepped else ' in real time') \
+        if args.plant_clock == 'sim' else 'a vessel on the wall clock'
     print(f'{PROG}: {len(trials.manoeuvres)} manoeuvres ({names}); at most '
           f'{scenario.duration:g} s, {GRACE:g} s after the trial ends; {where}', flush=True)
     code = cli.main(['--scenario', str(scenario_file), '--controller', node,
                      '--plant', args.plant, '--namespace', args.namespace,
+                     *(['--plant-clock', 'sim'] if args.plant_clock == 'sim' else []),
+                     *(['--realtime'] if args.realtime else []),
                      '--out', str(args.out), *(['--overwrite'] if args.overwrite else []),
                      '--record-topic', f'{TOPIC_TRIAL_PHASE}|diagnostic_msgs/msg/DiagnosticArray',
                      '--until', f'{TOPIC_TRIAL_PHASE}:{FINAL_PHASES}',

@@ -175,3 +175,46 @@ def test_startup_stress_with_the_foreign_plant(tmp_path):
     summary = json.loads(out.read_text())['summary']
     assert summary['clean'] == summary['runs'] == 2, proc.stdout
     assert Path(summary['plant']) != Path('sim')
+
+
+def test_trials_against_the_example_plant_identify_its_own_hull(tmp_path):
+    """run_trial.py against another project's simulator in lockstep; identify_model.py on it.
+
+    The example plant's hull is its own (twin_hull_plant/hull.py: linear and quadratic
+    damping, |u|u and the like, two saturating propellers); the coupled structure holds it:
+    x_uu = 20, y_vv = 40, n_rr = 10 (its config). The fit is not told them and prints no
+    true values (the scenario's hull is not the plant's).
+    """
+    trials = tmp_path / 'trials.yaml'
+    trials.write_text(
+        'safety: {geofence_radius: 200.0, speed_max: 1.2, time_max: 300.0, odom_timeout: 0.5}\n'
+        'manoeuvres:\n'
+        '  - {kind: speed_steps, forces: [10.5, 31.5], hold: 15.0}\n'
+        '  - {kind: zigzag, surge: 21.0, moment: 10.0, approach: 10.0, angle: 10.0,'
+        ' switches: 6, duration: 80.0}\n'
+        '  - {kind: zigzag, surge: 21.0, moment: -10.0, approach: 10.0, angle: 20.0,'
+        ' switches: 4, duration: 80.0}\n'
+        '  - {kind: pullout, surge: 21.0, moment: 10.0, approach: 10.0, duration: 20.0,'
+        ' release: 20.0}\n')
+    proc = subprocess.run([sys.executable, 'scripts/run_trial.py', '--trial-set', str(trials),
+                           '--out', str(tmp_path / 'bag'), *FOREIGN], cwd=ROOT,
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert 'a simulator of another project in lockstep' in proc.stdout
+    assert 'run_trial.py: the trial ran to its end' in proc.stdout
+    proc = subprocess.run([sys.executable, 'scripts/identify_model.py', str(tmp_path / 'bag'),
+                           '--vessel', 'paper', '--structure', 'coupled', '--hold-out',
+                           'zigzag 20/20 starboard first', '--out', str(tmp_path / 'twin.yaml')],
+                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    from sil_helpers import fitted_coefficients
+    true = {'m11': 200.0, 'm22': 250.0, 'm33': 80.0, 'd11': 70.0, 'd22': 100.0, 'd33': 50.0,
+            'x_uu': 20.0, 'y_vv': 40.0, 'n_rr': 10.0}
+    got = fitted_coefficients(proc.stdout, true)
+    for k, v in true.items():  # measured 2026-12-24: n_rr -0.08 %, the rest within 0.01 %
+        assert got[k] == pytest.approx(v, rel=2e-3), (k, got[k])
+    header = [x for x in proc.stdout.splitlines() if x.split()[:1] == ['coefficient']]
+    assert header and 'true' not in header[0]
+    line = [x for x in proc.stdout.splitlines() if 'zigzag 20/20 starboard first' in x and
+            'heading RMS' in x]
+    assert line and float(line[0].split('heading RMS')[1].split()[0]) < 0.05, line

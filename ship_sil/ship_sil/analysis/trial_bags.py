@@ -76,6 +76,7 @@ class TrialBag:
     mode: str = ''  # the run's time base: lockstep, realtime or external (a vessel)
     setpoints: np.ndarray = None  # (n, k): the thrusters/setpoint entries held (None: none)
     setpoint_names: tuple = ()  # the names of those entries
+    plant: str = 'sim'  # the run's plant: sim (the SIL's), external or another's command
 
     @property
     def end(self):
@@ -145,7 +146,7 @@ def read_trial_bag(bag, max_gap: float = MAX_GAP) -> TrialBag:
     scenario = yaml_io.load(custom['scenario']) if 'scenario' in custom else {}
     return TrialBag(bag, grid, state_g, tau_g, [_phase_of(m, t0) for m in phases],
                     period, resampled, dropped, scenario or {}, custom.get('mode', ''),
-                    held_setpoints, tuple(names or ()))
+                    held_setpoints, tuple(names or ()), custom.get('plant', 'sim'))
 
 
 def _setpoint_names(msg, names, bag) -> list:
