@@ -370,7 +370,7 @@ def run(args) -> int:
     custom = {
         'scenario': scenario_file.read_text(),
         'revision': software_revision(ROOT),
-        'command_line': ' '.join(['scripts/run_sil.py', *sys.argv[1:]]),
+        'command_line': ' '.join(['scripts/run_sil.py', *getattr(args, 'argv', sys.argv[1:])]),
         'mode': mode,
         'plant': args.plant,
         'plant_clock': args.plant_clock,
@@ -802,6 +802,7 @@ def summary(scenario, bag, counts, phases, reports, mode='lockstep',
 def main(argv) -> int:
     """Parse the arguments and run."""
     args = parse_args(argv)
+    args.argv = [str(a) for a in argv]  # what the bag records as the run's command line
     if args.smoke:
         from ship_sil.tools.smoke import run_smoke
         return run_smoke()
