@@ -15,6 +15,7 @@
   <exec_depend>ship_ros_common</exec_depend>
   <exec_depend>ship_vessel_driver</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>

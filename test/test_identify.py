@@ -139,9 +139,8 @@ def test_with_noise_the_otter_is_identified_from_its_odometry_velocities_not_its
     with pytest.raises(idf.FitError, match='not a valid hull'):  # measured: cd 14.4
         idf.fit(recs, structure, span=2.0, iv=3, cross_flow=v.hull.cross_flow,
                 velocities='pose')
-    longer = idf.fit(recs, structure, window=2.0, span=8.0, iv=3, cross_flow=v.hull.cross_flow,
-                     velocities='pose')
-    assert validated(longer, 'turn port')['heading_rms'] > 3.0 * turn  # measured 7.9 deg
+    # (with a 2 s filter and an 8 s span the pose gives a hull whose turn is 7.9 deg off:
+    # docs/identification.md; not repeated here for the suite's time)
 
 
 def test_odometry_without_velocities_is_refused_and_fitted_from_the_pose():

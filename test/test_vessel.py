@@ -236,7 +236,8 @@ def test_watchdog_zeroes_commands_while_the_vessel_is_gone_and_recovers(vessel_e
     plant_log = (tmp_path / 'logs' / 'plant.log').read_text()
     assert 'no odometry: ' in plant_log and 'zero thrust sent' in plant_log
     assert emulator_report(tmp_path, 'second')['last_command'] == [0.0, 0.0]
-    assert emulator_report(tmp_path, 'first')['emulator']['commands'] > 100
+    # it sailed before the kill (measured: 85-400 commands; fewer when the start is slow)
+    assert emulator_report(tmp_path, 'first')['emulator']['commands'] > 25
 
 
 def test_external_mode_without_a_vessel_says_so(vessel_env, tmp_path):
