@@ -227,6 +227,15 @@ class Thrusters:
         return [n.strip() for n in self.names.split(',')] if self.names.strip() else []
 
     @property
+    def joint_names(self) -> list:
+        """Return the entries of thrusters/setpoint and thrusters/state (JointState).
+
+        Each thruster, then ``<name>/angle`` of each azimuth and rudder.
+        """
+        names = self.name_list
+        return names + [f'{names[i]}/angle' for i in self.steered]
+
+    @property
     def count(self) -> int:
         """Return the number of thrusters."""
         return len(self.x)

@@ -180,9 +180,8 @@ class PlantNode(Node):
         self.env_samples = 0
         # The thrusters' setpoints and states, one message each per integrated period.
         self.pub_thrusters = []
-        names = cfg['thrusters'].name_list
         self.angle_entries = cfg['thrusters'].steered  # azimuths and rudders: <name>/angle
-        self.thruster_names = names + [f'{names[i]}/angle' for i in self.angle_entries]
+        self.thruster_names = cfg['thrusters'].joint_names
         if self.plant.thrusters is not None:
             self.pub_thrusters = [self.create_publisher(JointState, topic, QOS_DATA)
                                   for topic in (TOPIC_THRUSTER_SETPOINTS,

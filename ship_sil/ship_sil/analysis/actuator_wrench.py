@@ -32,8 +32,7 @@ WRENCHES = {'commands': 'the commands (cmd_wrench)',
 
 def entry_names(thrusters) -> list:
     """Return the entries of a vessel's ``thrusters/setpoint``: thrusters, then the angles."""
-    names = thrusters.name_list
-    return names + [f'{names[i]}/angle' for i in thrusters.steered]
+    return thrusters.joint_names
 
 
 def replay(thrusters, allocation, period: float, inputs, angles=None,

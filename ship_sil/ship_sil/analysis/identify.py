@@ -641,15 +641,13 @@ def simulate(model: ManoeuvringModel, rec: Recording, current=(0.0, 0.0),
     return out
 
 
-def first_state(rec: Recording, window: float, after: float = -math.inf,
-                velocities: str = 'odometry') -> tuple:
+def first_state(rec: Recording, rt: Rates, after: float = -math.inf) -> tuple:
     """Return (index, state) where a simulation of a recording starts.
 
     The first sample at or after time ``after`` clear of the filter's edge and of the
-    wrench's steps, and the smoothed (x, y, psi, u, v, r) there (velocities: as for
+    wrench's steps, and the smoothed (x, y, psi, u, v, r) there (rt: the recording's
     :func:`rates`).
     """
-    rt = rates(rec, window, velocities=velocities)
     k = int(np.argmax(rt.keep & (rec.t >= after)))
     return k, (rec.x[k], rec.y[k], rt.psi[k], rt.u[k], rt.v[k], rt.r[k])
 

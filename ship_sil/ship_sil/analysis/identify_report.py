@@ -125,7 +125,7 @@ def validate(fitted: idf.Fit, rec: idf.Recording, after: float, window: float) -
     unstable hull, CyberShip II's, it only grows the smallest difference).
     """
     rt = idf.rates(rec, window, velocities=fitted.velocities)
-    start, first = idf.first_state(rec, window, after, fitted.velocities)
+    start, first = idf.first_state(rec, rt, after)
     sim = idf.simulate(fitted.model, rec, fitted.current, first, start)
     smooth = idf.Recording(rec.name, rec.t, rec.x, rec.y, rec.psi, rt.u, rt.v, rt.r,
                            rec.tau_u, rec.tau_r, rec.tau_v)
