@@ -166,9 +166,12 @@ def main(argv) -> int:
     node = (f'{{python}} -m ship_trials.trial_node --ros-args -r __ns:={{namespace}} '
             f'-p trial_set:={trial_file} -p mode:={mode}')
     names = ', '.join(m.name for m in trials.manoeuvres)
-    where = f'the SIL with {vessel.name}' if args.plant == 'sim' else \
-        'a simulator of another project' + (' in lockstep' if stepped else ' in real time') \
-        if args.plant_clock == 'sim' else 'a vessel on the wall clock'
+    if args.plant == 'sim':
+        where = f'the SIL with {vessel.name}'
+    elif args.plant_clock == 'sim':
+        where = f'a simulator of another project in {"lockstep" if stepped else "real time"}'
+    else:
+        where = 'a vessel on the wall clock'
     print(f'{PROG}: {len(trials.manoeuvres)} manoeuvres ({names}); at most '
           f'{scenario.duration:g} s, {GRACE:g} s after the trial ends; {where}', flush=True)
     code = cli.main(['--scenario', str(scenario_file), '--controller', node,
